@@ -1,0 +1,223 @@
+"""A run's result, and writing it to disk.
+
+A run returns one immutable :class:`RunResult`. Writing files is a separate step that
+takes it; every file is written to a temporary name and renamed, so an interrupted
+write never leaves a half file behind.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import tempfile
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+import numpy.typing as npt
+
+from .contacts import Contact
+
+__all__ = [
+    "MonitorEvent",
+    "RunResult",
+    "Switch",
+    "summary_dict",
+    "write_results",
+]
+
+FloatArray = npt.NDArray[np.float64]
+
+
+class MonitorEvent(NamedTuple):
+    """Something a runtime monitor saw."""
+
+    t: float
+    """Time (s)."""
+    agent: int
+    """Agent id."""
+    kind: str
+    """singular_A | barrier_breach | leader_saturation | nonfinite | no_path |
+    entry_refused."""
+    value: float
+    """The monitored quantity (|A|, |z2|, |w|/v, u ...), NaN where none applies."""
+    detail: str
+    """Words for a person."""
+
+
+class Switch(NamedTuple):
+    """A change of a follower's out-neighbour."""
+
+    t: float
+    """Time (s)."""
+    agent: int
+    """The follower."""
+    old: int | None
+    """Previous out-neighbour (None: none)."""
+    new: int | None
+    """New out-neighbour (None: none)."""
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """Everything a run produced. Arrays have one column per agent (``ids``)."""
+
+    scenario_name: str
+    scenario_digest: str
+    status: str
+    """completed | diverged | aborted."""
+    reason: str
+    """Why the run stopped early; empty when completed."""
+    t: FloatArray
+    """Recorded times (s), shape (T,)."""
+    x: FloatArray
+    """Positions (m), shape (T, N); NaN where an agent is absent."""
+    y: FloatArray
+    gamma: FloatArray
+    """Headings (rad), wrapped to (-pi, pi]."""
+    u: FloatArray
+    """Turn rate (rad/s) applied over [t_k, t_k+1); the last row repeats the last one."""
+    ids: npt.NDArray[np.int64]
+    roles: tuple[str, ...]
+    out_neighbour: npt.NDArray[np.int64]
+    """Out-neighbour id at each recorded time, -1 for none, shape (T, N)."""
+    desired_radius: Mapping[int, float]
+    """Desired radius (m) per agent id: leaders' R_l, followers' v_i/|omega| of the leader
+    their path ends at (NaN when none)."""
+    sync_leader: Mapping[int, int | None]
+    """The leader each follower's path ends at, at the end of the run."""
+    contacts: tuple[Contact, ...]
+    monitors: tuple[MonitorEvent, ...]
+    switches: tuple[Switch, ...]
+    min_distance: float
+    """Smallest centre distance (m) of any pair at any time (exact over straight steps)."""
+    min_distance_time: float
+    """When it happened (s)."""
+    duration_simulated: float
+    """Time reached (s)."""
+    wall_time: float
+    """Seconds of computation."""
+    safety_radius: float
+    target: tuple[float, float]
+    contact_mode: str
+    turn_limit_binds: Mapping[int, int] = field(default_factory=dict)
+    """Steps on which max_turn_rate bound, per agent id."""
+    checks: Mapping[str, Any] = field(default_factory=dict)
+    """Condition checks at t = 0 (see :mod:`circnav_phys.checks`), when computed."""
+
+
+def _final(col: FloatArray) -> float:
+    finite = col[np.isfinite(col)]
+    return float(finite[-1]) if len(finite) else math.nan
+
+
+def _num(v: float) -> float | None:
+    return None if v is None or not math.isfinite(v) else float(v)
+
+
+def summary_dict(r: RunResult, version: str) -> dict[str, Any]:
+    """The machine-readable summary (summary.json)."""
+    agents: dict[str, Any] = {}
+    tx, ty = r.target
+    last_u: dict[int, float] = {}
+    for k, aid in enumerate(r.ids.tolist()):
+        last_u[aid] = _final(r.u[:, k])
+    for k, aid in enumerate(r.ids.tolist()):
+        fx, fy = _final(r.x[:, k]), _final(r.y[:, k])
+        radius = math.hypot(fx - tx, fy - ty)
+        desired = r.desired_radius.get(aid, math.nan)
+        lead = r.sync_leader.get(aid)
+        entry: dict[str, Any] = {
+            "role": r.roles[k],
+            "final_position": [_num(fx), _num(fy)],
+            "final_radius": _num(radius),
+            "desired_radius": _num(desired),
+            "final_radius_error": _num(radius - desired),
+            "final_turn_rate": _num(last_u[aid]),
+            "present_at_end": bool(np.isfinite(r.x[-1, k])),
+        }
+        if r.roles[k] == "follower":
+            entry["sync_leader"] = lead
+            entry["turn_rate_sync_error"] = (
+                _num(last_u[aid] - last_u[lead]) if lead is not None else None
+            )
+        if aid in r.turn_limit_binds:
+            entry["turn_limit_binds"] = r.turn_limit_binds[aid]
+        agents[str(aid)] = entry
+    kinds = ("singular_A", "barrier_breach", "leader_saturation", "nonfinite")
+    monitors: dict[str, int] = {}
+    first: dict[str, dict[str, Any] | None] = {}
+    for kind in kinds + ("no_path", "entry_refused"):
+        hits = [m for m in r.monitors if m.kind == kind]
+        if kind in kinds or hits:
+            monitors[kind] = len(hits)
+            first[kind] = ({"t": hits[0].t, "agent": hits[0].agent, "detail": hits[0].detail}
+                           if hits else None)
+    return {
+        "status": r.status,
+        "reason": r.reason,
+        "contacts": len(r.contacts),
+        "contact_mode": r.contact_mode,
+        "min_distance": _num(r.min_distance),
+        "min_distance_time": _num(r.min_distance_time),
+        "safety_distance": 2 * r.safety_radius,
+        "first_contact_time": r.contacts[0].start if r.contacts else None,
+        "switches": len(r.switches),
+        "monitors": monitors,
+        "monitors_first": first,
+        "agents": agents,
+        "duration_simulated": r.duration_simulated,
+        "wall_time": r.wall_time,
+        "scenario": {"name": r.scenario_name, "sha256": r.scenario_digest},
+        "checks": dict(r.checks),
+        "version": version,
+    }
+
+
+def _atomic_write(path: Path, data: bytes) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _csv(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> bytes:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+    for row in rows:
+        w.writerow(["" if v is None else (repr(v) if isinstance(v, float) else v) for v in row])
+    return buf.getvalue().encode()
+
+
+def write_results(r: RunResult, out: Path, version: str) -> list[Path]:
+    """Write summary.json, trajectory.npz, contacts.csv, monitors.csv, switches.csv.
+
+    Returns the paths written. Figures are drawn separately (:mod:`circnav_phys.render`).
+    """
+    out.mkdir(parents=True, exist_ok=True)
+    buf = io.BytesIO()
+    np.savez_compressed(buf, t=r.t, x=r.x, y=r.y, gamma=r.gamma, u=r.u, ids=r.ids,
+                        out_neighbour=r.out_neighbour)
+    files = {
+        "trajectory.npz": buf.getvalue(),
+        "contacts.csv": _csv(Contact._fields, r.contacts),
+        "monitors.csv": _csv(MonitorEvent._fields, r.monitors),
+        "switches.csv": _csv(Switch._fields, r.switches),
+        "summary.json": (json.dumps(summary_dict(r, version), indent=2, sort_keys=False)
+                         + "\n").encode(),
+    }
+    written = []
+    for name, data in files.items():  # summary last: its presence marks a finished write
+        _atomic_write(out / name, data)
+        written.append(out / name)
+    return written

@@ -1,0 +1,564 @@
+"""The world: pymunk bodies driven by guidance laws, one step at a time.
+
+Every agent is a pymunk circle of radius R_s on a dynamic body of mass 1 kg and
+infinite moment. One step is, in this order (:meth:`World.step`):
+
+    events -> sense -> graph -> guide -> actuate -> physics step -> contacts -> record
+
+*Integration.* Explicit Euler on the unicycle (eq:unicycle_kinematics): over
+[t_k, t_k+1) the body moves with velocity v (cos gamma_k, sin gamma_k) and then
+gamma_k+1 = gamma_k + u_k dt. pymunk integrates positions with that constant velocity,
+so each step is a straight segment, which the swept contact check uses exactly.
+
+*Contact modes* (``physics.contact``):
+
+- ``record``: shapes are pymunk sensors; disks pass through each other, the velocity is
+  set every step, and the trajectory is exactly the law's (bit for bit the Euler
+  scheme above, to floating-point rounding). Contacts are logged, nothing resists them.
+- ``solid``: shapes collide (elasticity 0). Setting the velocity every step would
+  cancel the solver's response, so instead each body is driven by a force servo,
+  F = m (v_cmd - v) / dt clipped to ``physics.max_force``, applied before the step.
+  The contact solver's impulses are not limited, so a disk cannot be pushed through
+  another; it is stopped and slides along it. The heading stays the law's (the
+  unicycle's commanded heading); the position is what the physics allowed.
+
+pymunk's solver is single-threaded here (the threaded solver is not deterministic), so
+the same scenario gives the same bytes.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import pymunk
+import pymunk.batch as batch
+
+from . import follower, leader
+from .contacts import ContactLog
+from .registry import LAWS, Command, LawParams, Neighbour, SelfState
+from .results import MonitorEvent, RunResult, Switch
+from .scenario import Agent, FollowerGains, Scenario
+from .sensor import measure_ideal, within_range
+from .topology import Graph, build_graph, nearest
+
+__all__ = ["World", "simulate"]
+
+FloatArray = npt.NDArray[np.float64]
+ProgressFn = Callable[[float], None]
+
+#: Collision type shared by every agent shape; the agent-agent handler is registered once.
+AGENT_COLLISION_TYPE = 1
+_MASS = 1.0
+
+
+class _Stop(Exception):
+    """Raised inside a step to end the run early with a status and a reason."""
+
+    def __init__(self, status: str, reason: str) -> None:
+        super().__init__(reason)
+        self.status = status
+        self.reason = reason
+
+
+class World:
+    """Mutable simulation state for one scenario. Use :func:`simulate` to run it."""
+
+    def __init__(self, scenario: Scenario) -> None:
+        s = scenario
+        self.scenario = s
+        self.dt = s.dt
+        self.t = 0.0
+        self.k = 0
+        self.agents: list[Agent] = s.all_agents
+        n = len(self.agents)
+        self.ids = np.array([a.id for a in self.agents], dtype=np.int64)
+        self.col = {a.id: c for c, a in enumerate(self.agents)}
+        self.roles = tuple(a.role for a in self.agents)
+        self.speed = np.array([a.speed for a in self.agents])
+        self.pos = np.full((n, 2), np.nan)
+        self.gamma = np.full(n, np.nan)
+        self.u = np.zeros(n)
+        self.present = np.zeros(n, dtype=bool)
+        default_range = s.sensor.range if s.sensor.range is not None else math.inf
+        self.ranges = np.array([a.sensor_range or default_range for a in self.agents])
+        self.turn_limit = np.array([
+            a.max_turn_rate or getattr(s.max_turn_rate, a.role) or math.inf
+            for a in self.agents
+        ])
+        self.gains = [s.gains_for(a) for a in self.agents]
+        self.sigma = [1 if a.direction == "ccw" else -1 for a in self.agents]
+        self.radius: dict[int, float] = {}
+        self.turn_limit_binds: dict[int, int] = {}
+
+        self.space = pymunk.Space()  # threads = 1: deterministic
+        self.space.on_collision(AGENT_COLLISION_TYPE, AGENT_COLLISION_TYPE,
+                                begin=self._on_begin, separate=self._on_separate)
+        self.bodies: dict[int, pymunk.Body] = {}
+        self._shape_owner: dict[pymunk.Shape, int] = {}
+        self._row_col = np.zeros(0, dtype=np.intp)
+        self.contacts = ContactLog(s.safety_radius)
+        self.monitors: list[MonitorEvent] = []
+        self._active_monitor: set[tuple[int, str]] = set()
+        self.switches: list[Switch] = []
+        self.graph = Graph({}, (), {}, {})
+        self._next_sense = 0.0
+        self._pending = sorted(enumerate(s.events), key=lambda e: (e[1].time, e[0]))
+        self.status = "completed"
+        self.reason = ""
+
+        for a in s.agents:
+            self._add_agent(a)
+        self._assign_leader_radii()
+        self._rec = _Recorder(s, n)
+
+    # ------------------------------------------------------------------ the loop
+
+    def step(self) -> None:
+        """Advance one step of ``dt``. Raises :class:`_Stop` to end the run."""
+        self._apply_events()
+        if self._sense_due():
+            self._update_graph()
+        cmd = self._guide()
+        p0 = self.pos[self.present].copy()
+        self._actuate(cmd)
+        self.space.step(self.dt)
+        self._read_positions()
+        self.contacts.after_step(self.t, self.dt, self.ids[self.present], p0,
+                                 self.pos[self.present])
+        self.k += 1
+        self.t = self.k * self.dt
+        self._rec.maybe_record(self)
+
+    # ------------------------------------------------------------------ phases
+
+    def _apply_events(self) -> None:
+        while self._pending and self._pending[0][1].time <= self.t + 1e-12:
+            index, event = self._pending.pop(0)
+            if event.add is not None:
+                self._enter(index, event.add)
+            elif event.remove is not None:
+                self._leave(event.remove)
+            self._next_sense = self.t  # the graph changes with the agent set
+
+    def _sense_due(self) -> bool:
+        if self.t + 1e-12 < self._next_sense:
+            return False
+        period = self.scenario.sensor.period
+        self._next_sense = self.t + (period if period > 0 else 0.0)
+        return True
+
+    def _update_graph(self) -> None:
+        """Out-neighbours: nearest sensed agent (static: only at t = 0)."""
+        present = np.flatnonzero(self.present)
+        if self.scenario.topology == "static" and self.graph.out:
+            out = {i: j for i, j in self.graph.out.items() if self.present[self.col[i]]
+                   and (j is None or self.present[self.col[j]])}
+            for c in present:  # an agent entering a static graph picks once, on entry
+                aid = int(self.ids[c])
+                if aid not in out:
+                    out[aid] = self._nearest_of(c, present)
+        else:
+            out = {int(self.ids[c]): self._nearest_of(c, present) for c in present}
+        old = self.graph.out
+        leaders = {int(self.ids[c]) for c in present if self.roles[c] == "leader"}
+        graph = build_graph(out, leaders)
+        for aid, new in graph.out.items():
+            if aid in leaders:
+                continue
+            before = old.get(aid)
+            if old and aid in old and before != new:
+                self.switches.append(Switch(self.t, aid, before, new))
+        for aid in sorted(graph.no_path):
+            self._monitor(aid, "no_path", math.nan, True,
+                          f"follower {aid} has no path to a leader ({graph.no_path[aid]})")
+        for aid in graph.out:
+            if aid not in graph.no_path:
+                self._monitor(aid, "no_path", math.nan, False, "")
+        self.graph = graph
+
+    def _nearest_of(self, c: int, present: npt.NDArray[np.intp]) -> int | None:
+        if self.roles[c] == "leader":
+            return None
+        local = {int(k): i for i, k in enumerate(present)}
+        sensed = within_range(self.pos[present], self.ranges[present], [local[c]])[0]
+        pick = nearest([(int(self.ids[present[k]]), d) for k, d in sensed])
+        return pick
+
+    def _guide(self) -> FloatArray:
+        """Evaluate every present agent's law, leaders first, then down the graph."""
+        u = self.u.copy()
+        done: set[int] = set()
+        for aid in self.graph.order:
+            c = self.col[aid]
+            a = self.agents[c]
+            seen = self._observe(c, done)
+            params = self._params(c)
+            me = SelfState(self.t, float(self.pos[c, 0]), float(self.pos[c, 1]),
+                           float(self.gamma[c]), float(self.speed[c]), float(self.u[c]))
+            cmd = LAWS[a.law].fn(me, seen, params)
+            self._check_command(aid, c, cmd)
+            value = cmd.u
+            limit = self.turn_limit[c]
+            if abs(value) > limit:
+                value = math.copysign(limit, value)
+                self.turn_limit_binds[aid] = self.turn_limit_binds.get(aid, 0) + 1
+            u[c] = value
+            self.u[c] = value  # visible to followers evaluated after it this step
+            done.add(aid)
+        return u
+
+    def _observe(self, c: int, done: set[int]) -> Neighbour | None:
+        if self.roles[c] == "leader":
+            return None
+        j_id = self.graph.out.get(int(self.ids[c]))
+        if j_id is None:
+            return None
+        j = self.col[j_id]
+        m = measure_ideal(self.pos[c], self.pos[j], self.scenario.safety_radius)
+        if m.range > self.ranges[c]:
+            return None  # static graph: the fixed neighbour has left the sensing range
+        # body: read j's current command; j is evaluated first unless there is a cycle,
+        # in which case it is j's previous command (the cycle is reported as no_path).
+        rate = float(self.u[j])
+        return Neighbour(j_id, m.range, m.bearing, m.alpha, float(self.gamma[j]), rate,
+                         float(self.speed[j]))
+
+    def _params(self, c: int) -> LawParams:
+        a = self.agents[c]
+        s = self.scenario
+        gains = self.gains[c]
+        target = (s.target[0], s.target[1])
+        if a.role == "leader":
+            return LawParams(target, self.sigma[c], self.radius.get(a.id), gains,
+                             a.turn_rate)
+        sigma = self._follower_sigma(a.id)
+        e2_bar = None
+        j_id = self.graph.out.get(a.id)
+        if isinstance(gains, FollowerGains) and j_id is not None:
+            if gains.e2_bar is not None:
+                e2_bar = gains.e2_bar
+            else:
+                rho = a.speed / float(self.speed[self.col[j_id]])
+                e2_bar = follower.derived_e2_bar(rho, gains.e1_bar, sigma)
+        return LawParams(target, sigma, None, gains, a.turn_rate, e2_bar)
+
+    def _follower_sigma(self, aid: int) -> int:
+        """Direction of the leader at the end of the follower's path (else of the first
+        leader in the scenario, else anticlockwise)."""
+        root = self.graph.root.get(aid)
+        if root is not None:
+            return self.sigma[self.col[root]]
+        for c, role in enumerate(self.roles):
+            if role == "leader":
+                return self.sigma[c]
+        return 1
+
+    def _check_command(self, aid: int, c: int, cmd: Command) -> None:
+        terms = cmd.terms
+        if isinstance(terms, leader.LeaderTerms):
+            self._monitor(aid, "leader_saturation", abs(terms.w) / float(self.speed[c]),
+                          terms.saturated, f"leader {aid}: |w| >= v, radial speed saturated")
+        elif isinstance(terms, follower.FollowerTerms):
+            g = self.gains[c]
+            assert isinstance(g, FollowerGains)
+            thr = self.scenario.monitors.singular_A
+            self._monitor(aid, "singular_A", abs(terms.A), abs(terms.A) < thr,
+                          f"follower {aid}: |A| = {abs(terms.A):.3g} < {thr} (singular control)")
+            self._monitor(aid, "barrier_breach", abs(terms.z2), abs(terms.z2) >= g.eta,
+                          f"follower {aid}: |z2| = {abs(terms.z2):.4g} >= eta = {g.eta}")
+        if not math.isfinite(cmd.u):
+            self._monitor(aid, "nonfinite", cmd.u, True, f"agent {aid}: command u = {cmd.u}")
+            raise _Stop("diverged", f"non-finite command u = {cmd.u} for agent {aid} at"
+                        f" t = {self.t:.6g} s ({self._first_cause(aid)})")
+
+    def _first_cause(self, aid: int) -> str:
+        for m in self.monitors:
+            if m.agent == aid and m.kind != "nonfinite":
+                return f"first monitor event for it: {m.kind} at t = {m.t:.6g} s"
+        return "no earlier monitor event for it"
+
+    def _monitor(self, aid: int, kind: str, value: float, on: bool, detail: str) -> None:
+        """Log ``kind`` for ``aid`` when it turns on (once per episode)."""
+        key = (aid, kind)
+        if on and key not in self._active_monitor:
+            self._active_monitor.add(key)
+            self.monitors.append(MonitorEvent(self.t, aid, kind, float(value), detail))
+        elif not on:
+            self._active_monitor.discard(key)
+
+    def _actuate(self, u: FloatArray) -> None:
+        cols = self._row_col
+        vx = self.speed[cols] * np.cos(self.gamma[cols])
+        vy = self.speed[cols] * np.sin(self.gamma[cols])
+        if self.scenario.physics.contact == "record":
+            _set_bodies(self.space, batch.BodyFields.VELOCITY, np.column_stack([vx, vy]))
+        else:
+            current = _get_bodies(self.space, batch.BodyFields.VELOCITY).reshape(-1, 2)
+            force = _MASS * (np.column_stack([vx, vy]) - current) / self.dt
+            mag = np.hypot(force[:, 0], force[:, 1])
+            cap = self.scenario.physics.max_force
+            scale = np.where(mag > cap, cap / np.maximum(mag, 1e-300), 1.0)
+            _set_bodies(self.space, batch.BodyFields.FORCE, force * scale[:, None])
+        present = self.present
+        self.gamma[present] = _wrap(self.gamma[present] + u[present] * self.dt)
+        self.u = u
+
+    def _read_positions(self) -> None:
+        rows = _get_bodies(self.space, batch.BodyFields.POSITION).reshape(-1, 2)
+        self.pos[self._row_col] = rows
+        if not np.all(np.isfinite(rows)):
+            bad = int(self.ids[self._row_col[np.flatnonzero(~np.isfinite(rows).all(1))[0]]])
+            self._monitor(bad, "nonfinite", math.nan, True, f"agent {bad}: position not finite")
+            raise _Stop("diverged", f"non-finite position of agent {bad} at t = {self.t:.6g} s")
+
+    # ------------------------------------------------------------------ agents
+
+    def _add_agent(self, a: Agent) -> None:
+        c = self.col[a.id]
+        body = pymunk.Body(_MASS, math.inf)
+        body.position = (a.position[0], a.position[1])
+        shape = pymunk.Circle(body, self.scenario.safety_radius)
+        shape.collision_type = AGENT_COLLISION_TYPE
+        shape.filter = pymunk.ShapeFilter(group=c + 1)  # its own ray casts skip its disk
+        shape.elasticity = 0.0
+        shape.friction = 0.0
+        if self.scenario.physics.contact == "record":
+            shape.sensor = True
+        else:
+            body.velocity = (a.speed * math.cos(a.heading), a.speed * math.sin(a.heading))
+        self.space.add(body, shape)
+        self.bodies[a.id] = body
+        self._shape_owner[shape] = a.id
+        self.pos[c] = a.position
+        self.gamma[c] = _wrap(np.array([a.heading]))[0]
+        self.u[c] = 0.0
+        self.present[c] = True
+        self._refresh_rows()
+
+    def _enter(self, index: int, a: Agent) -> None:
+        for c in np.flatnonzero(self.present):
+            d = math.dist(self.pos[c], a.position)
+            if d < 2 * self.scenario.safety_radius:
+                other = int(self.ids[c])
+                self._monitor(a.id, "entry_refused", d, True,
+                              f"agent {a.id} would overlap agent {other}")
+                raise _Stop("aborted", f"events[{index}].add: entering agent {a.id} at"
+                            f" t = {self.t:.6g} s overlaps agent {other} (centres {d:.3f} m"
+                            f" apart < {2 * self.scenario.safety_radius} m)")
+        self._add_agent(a)
+
+    def _leave(self, aid: int) -> None:
+        body = self.bodies.pop(aid)
+        shapes = list(body.shapes)
+        self.space.remove(body, *shapes)
+        for sh in shapes:
+            self._shape_owner.pop(sh, None)
+        c = self.col[aid]
+        self.present[c] = False
+        self.pos[c] = np.nan
+        self.gamma[c] = np.nan
+        self.u[c] = np.nan
+        self.contacts.remove_agent(aid, self.t)
+        self._refresh_rows()
+
+    def _refresh_rows(self) -> None:
+        """Map pymunk's native body order to our columns (it changes on add/remove)."""
+        ids = _get_bodies_int(self.space)
+        by_body = {b.id: self.col[aid] for aid, b in self.bodies.items()}
+        self._row_col = np.array([by_body[int(i)] for i in ids], dtype=np.intp)
+
+    def _assign_leader_radii(self) -> None:
+        """Leaders' radii: explicit, else Proposition propo:leaders_less at t = 0."""
+        s = self.scenario
+        leaders = [c for c, a in enumerate(self.agents) if a.role == "leader"]
+        tx, ty = s.target
+        for order, c in enumerate(leaders, start=1):
+            a = self.agents[c]
+            if a.radius is not None:
+                self.radius[a.id] = a.radius
+                continue
+            if s.leader_radius_rule is None:
+                continue  # constant_turn leaders need none
+            r0 = math.hypot(a.position[0] - tx, a.position[1] - ty)
+            sensed = [(int(self.ids[k]), math.dist(a.position, self.agents[k].position))
+                      for k in leaders if k != c and self.present[k]
+                      and math.dist(a.position, self.agents[k].position) <= self.ranges[c]]
+            j = nearest(sensed)
+            r0_j = None
+            if j is not None:
+                pj = self.agents[self.col[j]].position
+                r0_j = math.hypot(pj[0] - tx, pj[1] - ty)
+            rule = s.leader_radius_rule
+            self.radius[a.id] = leader.leader_radius_rule(r0, r0_j, order, a=rule.a, b=rule.b)
+
+    def desired_radii(self) -> tuple[dict[int, float], dict[int, int | None]]:
+        """Leaders' R_l and followers' v_i / |omega| of their path's leader."""
+        out: dict[int, float] = {}
+        lead: dict[int, int | None] = {}
+        for a in self.agents:
+            if a.role == "leader":
+                out[a.id] = self.radius.get(a.id, math.nan)
+                continue
+            root = self.graph.root.get(a.id)
+            lead[a.id] = root
+            if root is None or root not in self.radius:
+                out[a.id] = math.nan
+                continue
+            omega = float(self.speed[self.col[root]]) / self.radius[root]
+            out[a.id] = a.speed / omega
+        return out, lead
+
+    # ------------------------------------------------------------------ pymunk callbacks
+
+    def _on_begin(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
+        sa, sb = arbiter.shapes
+        self.contacts.pymunk_begin(self._shape_owner[sa], self._shape_owner[sb])
+
+    def _on_separate(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
+        sa, sb = arbiter.shapes
+        a, b = self._shape_owner.get(sa, -1), self._shape_owner.get(sb, -1)
+        self.contacts.pymunk_separate(a, b)
+
+    # ------------------------------------------------------------------ result
+
+    def result(self, wall_time: float) -> RunResult:
+        """Freeze what has been computed so far."""
+        s = self.scenario
+        radii, lead = self.desired_radii()
+        rec = self._rec
+        n = rec.n
+        min_d, min_t = self.contacts.min_distance, self.contacts.min_distance_time
+        if not math.isfinite(min_d):
+            min_d, min_t = rec.sampled_min_distance()
+        return RunResult(
+            scenario_name=s.name, scenario_digest=s.digest(), status=self.status,
+            reason=self.reason, t=rec.t[:n].copy(), x=rec.x[:n].copy(), y=rec.y[:n].copy(),
+            gamma=rec.gamma[:n].copy(), u=rec.u[:n].copy(), ids=self.ids.copy(),
+            roles=self.roles, out_neighbour=rec.out[:n].copy(), desired_radius=radii,
+            sync_leader=lead, contacts=tuple(self.contacts.contacts()),
+            monitors=tuple(self.monitors), switches=tuple(self.switches),
+            min_distance=min_d, min_distance_time=min_t, duration_simulated=self.t,
+            wall_time=wall_time, safety_radius=s.safety_radius,
+            target=(s.target[0], s.target[1]), contact_mode=s.physics.contact,
+            turn_limit_binds=dict(self.turn_limit_binds),
+        )
+
+
+class _Recorder:
+    """Preallocated arrays, one row per recorded step (every ``recording.every``)."""
+
+    def __init__(self, s: Scenario, n_agents: int) -> None:
+        self.every = s.recording.every
+        rows = s.n_steps // self.every + 2
+        self.t = np.full(rows, np.nan)
+        self.x = np.full((rows, n_agents), np.nan)
+        self.y = np.full((rows, n_agents), np.nan)
+        self.gamma = np.full((rows, n_agents), np.nan)
+        self.u = np.full((rows, n_agents), np.nan)
+        self.out = np.full((rows, n_agents), -1, dtype=np.int64)
+        self.n = 0
+        self._last_k = -1
+
+    def record(self, w: World) -> None:
+        if w.k == self._last_k:
+            return
+        self._last_k = w.k
+        i = self.n
+        self.t[i] = w.t
+        self.x[i] = np.where(w.present, w.pos[:, 0], np.nan)
+        self.y[i] = np.where(w.present, w.pos[:, 1], np.nan)
+        self.gamma[i] = np.where(w.present, w.gamma, np.nan)
+        self.u[i] = np.where(w.present, w.u, np.nan)
+        for aid, j in w.graph.out.items():
+            self.out[i, w.col[aid]] = -1 if j is None else j
+        if i > 0:  # u[k] is the command over [t_k, t_k+1): fill the previous row
+            self.u[i - 1] = np.where(np.isfinite(self.x[i - 1]), w.u, np.nan)
+        self.n += 1
+
+    def maybe_record(self, w: World) -> None:
+        if w.k % self.every == 0:
+            self.record(w)
+
+    def finish(self, w: World) -> None:
+        """Record the final state; its u repeats the last applied command."""
+        self.record(w)
+
+    def sampled_min_distance(self) -> tuple[float, float]:
+        best, when = math.inf, math.nan
+        for i in range(self.n):
+            p = np.column_stack([self.x[i], self.y[i]])
+            p = p[np.isfinite(p[:, 0])]
+            if len(p) < 2:
+                continue
+            d = np.hypot(*(p[:, None, :] - p[None, :, :]).transpose(2, 0, 1))
+            d[np.diag_indices(len(p))] = np.inf
+            if d.min() < best:
+                best, when = float(d.min()), float(self.t[i])
+        return best, when
+
+
+def simulate(
+    scenario: Scenario,
+    progress: ProgressFn | None = None,
+    stop_requested: Callable[[], bool] | None = None,
+) -> RunResult:
+    """Run ``scenario`` to its end (or until it diverges or is interrupted).
+
+    ``progress`` is called with the fraction done, about a hundred times. Ctrl-C
+    (KeyboardInterrupt) or ``stop_requested()`` ends the run with status ``aborted``;
+    everything computed so far is in the result.
+    """
+    start = time.perf_counter()
+    world = World(scenario)
+    n_steps = scenario.n_steps
+    tick = max(1, n_steps // 100)
+    try:
+        world._update_graph()
+        world._rec.record(world)
+        for k in range(n_steps):
+            world.step()
+            if k % tick == 0:
+                if progress is not None:
+                    progress(k / n_steps)
+                if stop_requested is not None and stop_requested():
+                    raise _Stop("aborted", f"stopped on request at t = {world.t:.6g} s")
+    except _Stop as stop:
+        world.status, world.reason = stop.status, stop.reason
+    except KeyboardInterrupt:
+        world.status, world.reason = "aborted", f"interrupted at t = {world.t:.6g} s"
+    world._rec.finish(world)
+    if progress is not None:
+        progress(1.0)
+    return world.result(time.perf_counter() - start)
+
+
+# ---------------------------------------------------------------------- pymunk batch
+
+
+def _get_bodies(space: pymunk.Space, fields: batch.BodyFields) -> FloatArray:
+    buf = batch.Buffer()
+    batch.get_space_bodies(space, fields, buf)
+    return np.frombuffer(buf.float_buf(), dtype=np.float64).copy()
+
+
+def _get_bodies_int(space: pymunk.Space) -> list[int]:
+    buf = batch.Buffer()
+    batch.get_space_bodies(space, batch.BodyFields.BODY_ID, buf)
+    return np.frombuffer(buf.int_buf(), dtype=np.uintp).tolist()
+
+
+def _set_bodies(space: pymunk.Space, fields: batch.BodyFields, values: FloatArray) -> None:
+    buf = batch.Buffer()
+    buf.set_float_buf(np.ascontiguousarray(values, dtype=np.float64).ravel().tobytes())
+    batch.set_space_bodies(space, fields, buf)
+
+
+def _wrap(a: FloatArray) -> FloatArray:
+    w = np.fmod(a + math.pi, 2 * math.pi)
+    w = np.where(w <= 0.0, w + 2 * math.pi, w)
+    return w - math.pi
