@@ -98,3 +98,21 @@ def test_same_scenario_and_seed_give_identical_bytes_across_processes(tmp_path):
     sa.pop("wall_time")
     sb.pop("wall_time")
     assert sa == sb
+
+
+def test_a_diverged_run_exits_3_and_writes_everything_computed(tmp_path):
+    from importlib import resources
+
+    data = yaml.safe_load(resources.files("circnav_phys").joinpath("data/default.yaml")
+                          .read_text())
+    data["duration"] = 1.0
+    data["events"] = [{"time": 0.25, "add": {"id": 9, "role": "leader", "position": [0, 0],
+                                             "speed": 20.0, "heading": 0.0, "radius": 5.0}}]
+    out = tmp_path / "out"
+    assert main(["run", str(_write(tmp_path, data)), "--out", str(out), "--quiet"]) == 3
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "diverged"
+    assert "agent 9" in summary["reason"]
+    assert summary["monitors"]["nonfinite"] == 1
+    assert summary["monitors_first"]["nonfinite"]["agent"] == 9
+    assert (out / "overview.png").is_file()

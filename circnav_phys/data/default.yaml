@@ -14,7 +14,7 @@ topology: static         # graph fixed at t = 0: 2 -> 1, 3 -> 2, 4 -> 3
 physics: {contact: record}
 sensor: {model: ideal}
 leader_gains: {k_r: 2.0, alpha: 0.5, k_phi: 3.0, beta: 0.5}
-follower_gains: {mu: 0.5, kappa: 2.0, eta: 0.8, oplus: 2.0, e1_bar: 0.8}
+follower_gains: {mu: 0.5, kappa: 2.0, eta: 0.65, oplus: 2.0, e1_bar: 0.8}
 agents:
   - {id: 1, role: leader,   position: [8.0, 0.0],    speed: 28, heading: 1.57,  radius: 8, direction: ccw}
   - {id: 2, role: follower, position: [6.4, -6.6],   speed: 32, heading: 0.77}
