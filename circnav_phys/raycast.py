@@ -38,10 +38,11 @@ each edge lies within ``h_k 2**-(refine_depth + 1)`` of a true visibility transi
 
     |alpha error| <= h_k 2**-refine_depth,    |bearing error| <= h_k 2**-(refine_depth + 1).
 
-With the defaults (``samples = 7``, ``refine_depth = 20``) and touching disks
-(``beta = pi/6``, the widest non-overlapping case) that is ``|alpha error| <= 1.9e-7``
-rad, at ``samples + 2 refine_depth = 47`` ray queries per visible neighbour (measured
-worst case over random distances: 6.2e-8 rad; ``tools/bench_sensor.py``). The tangency
+With the defaults (``samples = 7``, ``refine_depth = 24``, the scenario schema's default
+too) and touching disks (``beta = pi/6``, the widest non-overlapping case) that is
+``|alpha error| <= 1.2e-8`` rad, at ``samples + 2 refine_depth = 55`` ray queries per
+visible neighbour (measured worst case over random distances: 3.9e-9 rad;
+``tools/bench_sensor.py``). The tangency
 test ``|cross(d, c - o)| <= R_s`` adds only rounding, ~1e-15 rad.
 
 :func:`sense_disks_batch` runs the same computation for all observers in one set of
@@ -76,10 +77,11 @@ __all__ = [
     "sense_disks_batch",
 ]
 
-# Seven samples keep the edge brackets at <= beta/4 and still leave 2 x 20 bisection
-# levels inside the 64-ray budget per neighbour.
+# Seven samples keep the edge brackets at <= beta/4 and still leave 2 x 24 bisection
+# levels inside the 64-ray budget per neighbour; 24 is also the scenario's default
+# ``sensor.refine_depth``, so a direct call and a world measure the same.
 _DEFAULT_SAMPLES = 7
-_DEFAULT_DEPTH = 20
+_DEFAULT_DEPTH = 24
 _NO_HIT = -1
 
 

@@ -1,7 +1,9 @@
 """The interaction graph: nearest-neighbour out-edges (SPEC section 6).
 
-Every follower's out-neighbour is the sensed agent with the largest subtended angle,
-i.e. the nearest; ties go to the lowest id. Leaders do not follow. From the edges this
+Every follower's out-neighbour is the sensed agent with the largest subtended angle
+(:func:`largest_angle`); with exact geometry that is the nearest, with the ray-cast
+sensor it is the largest *visible* angle, so a partly hidden disk can lose to a farther
+unhidden one. Ties go to the lowest id. Leaders do not follow. From the edges this
 module derives the order in which laws are evaluated (leaders first, then down the
 graph, so each follower sees its out-neighbour's *current* turn rate) and each
 follower's path to a leader (Assumption assump:infor_flow).
@@ -9,10 +11,10 @@ follower's path to a leader (Assumption assump:infor_flow).
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Container, Mapping, Sequence
 from typing import NamedTuple
 
-__all__ = ["Graph", "build_graph", "nearest"]
+__all__ = ["Choice", "Graph", "build_graph", "choose_out", "largest_angle", "nearest"]
 
 
 class Graph(NamedTuple):
@@ -29,11 +31,64 @@ class Graph(NamedTuple):
     or 'follows <id>' for a follower whose chain ends at such an agent)."""
 
 
+class Choice(NamedTuple):
+    """Out-neighbours chosen at one sensing sample."""
+
+    out: dict[int, int | None]
+    """Effective edge of each follower: whom it follows now (None: nobody sensed)."""
+    fixed: dict[int, int | None]
+    """Static topology: the fixed edges after this sample (empty for ``nearest``)."""
+    unseen: dict[int, int]
+    """Static topology: followers whose fixed neighbour is present but not sensed."""
+
+
+def choose_out(
+    sensed: Mapping[int, Mapping[int, float]],
+    static: bool,
+    fixed: Mapping[int, int | None],
+    present: Container[int],
+) -> Choice:
+    """Each follower's out-neighbour from ``{follower: {sensed id: alpha}}``.
+
+    ``nearest``: the largest angle now. ``static``: the largest angle when the follower
+    first senses (t = 0, or its entry), kept while that agent is in the run, and picked
+    again once if it leaves; a fixed neighbour present but not sensed (out of range,
+    hidden) is not followed, and is listed in ``unseen``.
+    """
+    out: dict[int, int | None] = {}
+    new_fixed: dict[int, int | None] = {}
+    unseen: dict[int, int] = {}
+    for aid, alphas in sensed.items():
+        pick = largest_angle(alphas)
+        if static:
+            j = fixed.get(aid, pick)
+            if aid in fixed and j is not None and j not in present:
+                j = pick  # its neighbour has left the run: pick once more
+            new_fixed[aid] = j
+            if j is not None and j not in alphas:
+                unseen[aid] = j
+                j = None
+            pick = j
+        out[aid] = pick
+    return Choice(out, new_fixed, unseen)
+
+
 def nearest(candidates: Sequence[tuple[int, float]]) -> int | None:
     """The nearest of ``(id, distance)`` candidates; ties to the lowest id."""
     if not candidates:
         return None
     return min(candidates, key=lambda c: (c[1], c[0]))[0]
+
+
+def largest_angle(sensed: Mapping[int, float]) -> int | None:
+    """The id with the largest subtended angle in ``{id: alpha}``; ties to the lowest id.
+
+    Ties are exact comparisons: two disks at the same centre distance have the same
+    ``2 asin(R_s / d)``, so a symmetric scene picks the lower id deterministically.
+    """
+    if not sensed:
+        return None
+    return min(sensed.items(), key=lambda c: (-c[1], c[0]))[0]
 
 
 def build_graph(out: Mapping[int, int | None], leaders: set[int]) -> Graph:

@@ -3,7 +3,11 @@
 Every agent is a pymunk circle of radius R_s on a dynamic body of mass 1 kg and
 infinite moment. One step is, in this order (:meth:`World.step`):
 
-    events -> sense -> graph -> guide -> actuate -> physics step -> contacts -> record
+    sense -> graph -> guide -> actuate -> physics step -> contacts -> clock -> events
+    -> record
+
+Sensing happens at samples (``sensor.period``; 0 = every step) and the observation is
+held in between; see :mod:`circnav_phys.sensor` and docs/physics.md.
 
 *Integration.* Explicit Euler on the unicycle (eq:unicycle_kinematics): over
 [t_k, t_k+1) the body moves with velocity v (cos gamma_k, sin gamma_k) and then
@@ -43,8 +47,8 @@ from .contacts import ContactLog
 from .registry import LAWS, Command, LawParams, Neighbour, SelfState
 from .results import MonitorEvent, RunResult, Switch
 from .scenario import Agent, FollowerGains, Scenario
-from .sensor import measure_ideal, within_range
-from .topology import Graph, build_graph, nearest
+from .sensor import RateEstimator, Reading, Scanner
+from .topology import Graph, build_graph, choose_out, nearest
 
 __all__ = ["World", "simulate"]
 
@@ -106,7 +110,15 @@ class World:
         self._active_monitor: set[tuple[int, str]] = set()
         self.switches: list[Switch] = []
         self.graph = Graph({}, (), {}, {})
+        # The one random generator (sensor noise), passed down; no global RNG.
+        self.rng = np.random.default_rng(s.seed)
+        self.scanner = Scanner(s.sensor, s.safety_radius, self.rng)
+        self._fixed: dict[int, int | None] = {}  # static topology: edges fixed at pick
+        self._held: dict[int, Neighbour] = {}  # sample-and-hold observation per follower
+        self._rates = RateEstimator()  # neighbour_rate: estimate
         self._next_sense = 0.0
+        self._sensed_k = -1
+        self._sampled = False  # a sensing sample was taken this step
         self._pending = sorted(enumerate(s.events), key=lambda e: (e[1].time, e[0]))
         self.status = "completed"
         self.reason = ""
@@ -119,10 +131,14 @@ class World:
     # ------------------------------------------------------------------ the loop
 
     def step(self) -> None:
-        """Advance one step of ``dt``. Raises :class:`_Stop` to end the run."""
-        self._apply_events()
+        """Advance one step of ``dt``. Raises :class:`_Stop` to end the run.
+
+        Events due at the new time are applied before its frame is recorded, so an
+        agent entering at t is in the frame at t (and absent from every earlier one).
+        """
         if self._sense_due():
             self._update_graph()
+        self._sampled = self._sensed_k == self.k
         cmd = self._guide()
         p0 = self.pos[self.present].copy()
         self._actuate(cmd)
@@ -132,40 +148,72 @@ class World:
                                  self.pos[self.present])
         self.k += 1
         self.t = self.k * self.dt
+        if self._apply_events():
+            self._update_graph()  # the graph changes with the agent set: sense now
         self._rec.maybe_record(self)
 
     # ------------------------------------------------------------------ phases
 
-    def _apply_events(self) -> None:
+    def _apply_events(self) -> bool:
+        """Apply the events due now; True if the agent set changed."""
+        changed = False
         while self._pending and self._pending[0][1].time <= self.t + 1e-12:
             index, event = self._pending.pop(0)
             if event.add is not None:
                 self._enter(index, event.add)
             elif event.remove is not None:
                 self._leave(event.remove)
-            self._next_sense = self.t  # the graph changes with the agent set
+            changed = True
+        return changed
 
     def _sense_due(self) -> bool:
-        if self.t + 1e-12 < self._next_sense:
-            return False
-        period = self.scenario.sensor.period
-        self._next_sense = self.t + (period if period > 0 else 0.0)
-        return True
+        if self.k == self._sensed_k:
+            return False  # already sensed at this instant (t = 0, or an event)
+        return self.t + 1e-12 >= self._next_sense
 
     def _update_graph(self) -> None:
-        """Out-neighbours: nearest sensed agent (static: only at t = 0)."""
+        """Sense, then set every follower's out-neighbour and check Assumption 1.
+
+        The topology's edge is the largest sensed subtended angle (``nearest``: at every
+        sample; ``static``: picked once, at t = 0 or on entry, and again only if that
+        neighbour leaves the run). The *effective* edge, recorded and used for the
+        graph, is the topology's edge if that agent is sensed now, else none: a static
+        follower whose fixed neighbour is out of range or hidden sees nothing (a
+        ``neighbour_unseen`` event) and holds its turn rate.
+        """
+        self._sensed_k = self.k
+        period = self.scenario.sensor.period
+        self._next_sense = self.t + period
         present = np.flatnonzero(self.present)
-        if self.scenario.topology == "static" and self.graph.out:
-            out = {i: j for i, j in self.graph.out.items() if self.present[self.col[i]]
-                   and (j is None or self.present[self.col[j]])}
-            for c in present:  # an agent entering a static graph picks once, on entry
-                aid = int(self.ids[c])
-                if aid not in out:
-                    out[aid] = self._nearest_of(c, present)
-        else:
-            out = {int(self.ids[c]): self._nearest_of(c, present) for c in present}
+        local = {int(c): k for k, c in enumerate(present)}
+        obs = np.array([c for c in present if self.roles[c] == "follower"], dtype=np.intp)
+        static = self.scenario.topology == "static"
+        fixed = [self._fixed.get(int(self.ids[c])) if static else None for c in obs]
+        wanted = np.array([-1 if j is None else local.get(self.col[j], -1) for j in fixed],
+                          dtype=np.intp)
+        seen = self.scanner.scan(self.pos[present], np.array([local[c] for c in obs],
+                                 dtype=np.intp), self.ranges[obs], wanted)
+        sensed = {int(self.ids[c]): {int(self.ids[present[k]]): r for k, r in got.items()}
+                  for c, got in zip(obs, seen, strict=True)}
+        alive = {int(self.ids[c]) for c in present}
+        choice = choose_out({i: {j: r.alpha for j, r in got.items()} for i, got in
+                             sensed.items()}, static, self._fixed, alive)
+        self._fixed = choice.fixed
+        for aid in sensed:
+            j = choice.unseen.get(aid)
+            self._monitor(aid, "neighbour_unseen", math.nan, j is not None,
+                          f"follower {aid}: its fixed out-neighbour {j} is not sensed"
+                          " (out of range or hidden); holding its turn rate")
+        out: dict[int, int | None] = dict(choice.out)
+        out.update({int(self.ids[c]): None for c in present if self.roles[c] == "leader"})
+        readings = {i: sensed[i][j] for i, j in choice.out.items() if j is not None}
+        self._link(out)
+        self._hold(readings)
+
+    def _link(self, out: dict[int, int | None]) -> None:
+        """Install the graph from effective edges ``out``: log switches, check paths."""
         old = self.graph.out
-        leaders = {int(self.ids[c]) for c in present if self.roles[c] == "leader"}
+        leaders = {i for i in out if self.roles[self.col[i]] == "leader"}
         graph = build_graph(out, leaders)
         for aid, new in graph.out.items():
             if aid in leaders:
@@ -181,13 +229,24 @@ class World:
                 self._monitor(aid, "no_path", math.nan, False, "")
         self.graph = graph
 
-    def _nearest_of(self, c: int, present: npt.NDArray[np.intp]) -> int | None:
-        if self.roles[c] == "leader":
-            return None
-        local = {int(k): i for i, k in enumerate(present)}
-        sensed = within_range(self.pos[present], self.ranges[present], [local[c]])[0]
-        pick = nearest([(int(self.ids[present[k]]), d) for k, d in sensed])
-        return pick
+    def _hold(self, readings: dict[int, Reading]) -> None:
+        """Freeze each follower's observation until the next sample (sample-and-hold).
+
+        ``neighbour_rate: body`` fills the turn rate in :meth:`_observe` with the
+        neighbour's command of this step; ``estimate`` uses the finite difference of
+        the neighbour's heading between this sample and the previous one of the same
+        neighbour (0 when there is none yet).
+        """
+        estimate = self.scenario.sensor.neighbour_rate == "estimate"
+        self._held = {}
+        for aid, r in readings.items():
+            j = self.graph.out[aid]
+            assert j is not None
+            cj = self.col[j]
+            gamma_j = float(self.gamma[cj])
+            rate = self._rates.update(aid, j, self.t, gamma_j) if estimate else math.nan
+            self._held[aid] = Neighbour(j, r.range, r.bearing, r.alpha, gamma_j, rate,
+                                        float(self.speed[cj]))
 
     def _guide(self) -> FloatArray:
         """Evaluate every present agent's law, leaders first, then down the graph."""
@@ -213,20 +272,17 @@ class World:
         return u
 
     def _observe(self, c: int, done: set[int]) -> Neighbour | None:
-        if self.roles[c] == "leader":
+        """The follower's held observation of its out-neighbour (None: sees nobody)."""
+        aid = int(self.ids[c])
+        held = self._held.get(aid)
+        if held is None:
             return None
-        j_id = self.graph.out.get(int(self.ids[c]))
-        if j_id is None:
-            return None
-        j = self.col[j_id]
-        m = measure_ideal(self.pos[c], self.pos[j], self.scenario.safety_radius)
-        if m.range > self.ranges[c]:
-            return None  # static graph: the fixed neighbour has left the sensing range
-        # body: read j's current command; j is evaluated first unless there is a cycle,
-        # in which case it is j's previous command (the cycle is reported as no_path).
-        rate = float(self.u[j])
-        return Neighbour(j_id, m.range, m.bearing, m.alpha, float(self.gamma[j]), rate,
-                         float(self.speed[j]))
+        if self._sampled and self.scenario.sensor.neighbour_rate == "body":
+            # j's command of this step: j is evaluated first unless there is a cycle, in
+            # which case it is j's previous command (the cycle is reported as no_path).
+            held = held._replace(turn_rate=float(self.u[self.col[held.id]]))
+            self._held[aid] = held
+        return held
 
     def _params(self, c: int) -> LawParams:
         a = self.agents[c]
@@ -518,6 +574,7 @@ def simulate(
     n_steps = scenario.n_steps
     tick = max(1, n_steps // 100)
     try:
+        world._apply_events()  # events at t = 0 belong to the first frame
         world._update_graph()
         world._rec.record(world)
         for k in range(n_steps):
