@@ -16,6 +16,8 @@ from scipy.spatial import cKDTree
 
 from circnav_phys.angles import wrap
 from circnav_phys.raycast import sense_disks, sense_disks_batch
+from circnav_phys.scenario import scenario_from_mapping
+from circnav_phys.world import World
 
 R_S = 0.5
 SENSE_RANGE = 5.0
@@ -97,10 +99,37 @@ def _bench_accuracy(depths: range, rng: np.random.Generator, trials: int) -> lis
     return rows
 
 
+def _bench_world(n: int, model: str, steps: int) -> tuple[float, float]:
+    """World.step() and its sensing sample alone, us per agent per step: one leader and
+    n - 1 straight-flying followers on a jittered 4 m grid, R_s 0.5 m, range 5 m."""
+    rng = np.random.default_rng(n)
+    side = math.ceil(math.sqrt(n))
+    grid = np.stack(np.meshgrid(np.arange(side), np.arange(side)), -1).reshape(-1, 2)[:n]
+    pos = 4.0 * grid + rng.uniform(-0.9, 0.9, (n, 2))
+    agents = [{"id": i, "role": "leader" if i == 0 else "follower",
+               "position": p.tolist(), "speed": 1.0, "heading": 0.0,
+               "law": "constant_turn", "turn_rate": 0.0} for i, p in enumerate(pos)]
+    s = scenario_from_mapping({"name": "bench", "duration": 1.0, "dt": 1e-3,
+                               "safety_radius": R_S, "topology": "nearest",
+                               "sensor": {"model": model, "range": SENSE_RANGE},
+                               "agents": agents})
+    w = World(s)
+    w._update_graph()
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        w.step()
+    t_step = (time.perf_counter() - t0) / steps
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        w._update_graph()
+    t_sense = (time.perf_counter() - t0) / steps
+    return 1e6 * t_step / n, 1e6 * t_sense / n
+
+
 def main() -> None:
     rng = np.random.default_rng(12345)
     print(
-        f"R_s = {R_S} m, sensing range = {SENSE_RANGE} m, defaults (samples=7, refine_depth=20)\n"
+        f"R_s = {R_S} m, sensing range = {SENSE_RANGE} m, defaults (samples=7, refine_depth=24)\n"
     )
     print(
         f"{'N':>5} {'cand/agent':>10} {'seen/agent':>10} {'rays/seen':>9} "
@@ -112,6 +141,13 @@ def main() -> None:
             f"{row[0]:>5d} {row[1]:>10.2f} {row[2]:>10.2f} {row[3]:>9.0f} "
             f"{row[4]:>10.1f} {row[5]:>9.1f} {row[6]:>9.1f}"
         )
+
+    print(f"\n{'N':>5} {'model':>8} {'step us':>9} {'sense+graph us':>15}"
+          "   (World.step per agent, nearest topology)")
+    for n, steps in ((10, 200), (100, 40), (1000, 4)):
+        for model in ("ideal", "raycast"):
+            t_step, t_sense = _bench_world(n, model, steps)
+            print(f"{n:>5d} {model:>8} {t_step:>9.1f} {t_sense:>15.1f}")
 
     print(
         "\naccuracy vs cost, one unoccluded disk, 2000 random distances in "
