@@ -21,9 +21,11 @@ from __future__ import annotations
 import difflib
 import hashlib
 import math
+import re
 import types
 import typing
 from collections.abc import Mapping, Sequence
+from fractions import Fraction
 from pathlib import Path
 from typing import Annotated, Any, Literal, NamedTuple
 
@@ -54,6 +56,8 @@ MAX_STEPS = 50_000_000
 PositiveFloat = Annotated[float, Field(gt=0)]
 NonNegFloat = Annotated[float, Field(ge=0)]
 Vec2 = Annotated[list[float], Field(min_length=2, max_length=2)]
+#: Agent ids are stored in int64 arrays (trajectory.npz ``ids``), so they must fit one.
+AgentId = Annotated[int, Field(ge=0, le=2**63 - 1)]
 
 
 class _Model(BaseModel):
@@ -145,7 +149,7 @@ class Monitors(_Model):
 class Agent(_Model):
     """One agent: a disk of radius safety_radius moving at constant speed."""
 
-    id: Annotated[int, Field(ge=0)]
+    id: AgentId
     role: Literal["leader", "follower"]
     position: Vec2
     speed: PositiveFloat
@@ -170,7 +174,7 @@ class Event(_Model):
 
     time: NonNegFloat
     add: Agent | None = None
-    remove: Annotated[int, Field(ge=0)] | None = None
+    remove: AgentId | None = None
 
 
 class Scenario(_Model):
@@ -256,13 +260,13 @@ def _construct_mapping(loader: _StrictLoader, node: yaml.MappingNode) -> dict[An
     mapping: dict[Any, Any] = {}
     for key_node, value_node in node.value:
         key = loader.construct_object(key_node, deep=True)
-        try:
-            hash(key)
-        except TypeError:
-            mark = key_node.start_mark
+        if not isinstance(key, str):
+            # every key of a scenario is a name; `1:`, `null:` or `on:` is a slip (quote it)
+            shown = f" {_short(key)}" if isinstance(key, int | float | bool | None) else ""
             raise yaml.constructor.ConstructorError(
-                None, None, f"unhashable mapping key at line {mark.line + 1}", mark
-            ) from None
+                None, None, f"mapping keys must be strings, got {type(key).__name__}{shown}",
+                key_node.start_mark,
+            )
         if key in mapping:
             mark = key_node.start_mark
             raise yaml.constructor.ConstructorError(
@@ -274,6 +278,13 @@ def _construct_mapping(loader: _StrictLoader, node: yaml.MappingNode) -> dict[An
 
 _StrictLoader.add_constructor(
     yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping  # type: ignore[arg-type]
+)
+# YAML 1.1 (PyYAML) reads `1e-3` and `1.0e3` as strings: it wants a dot and a signed
+# exponent. Scenario authors write `dt: 1e-3`, so read YAML 1.2 floats as numbers too.
+_StrictLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
 )
 
 
@@ -296,7 +307,10 @@ def parse_scenario(text: str, source: str = "<scenario>") -> Scenario:
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
         what = exc.problem or exc.context or "invalid YAML"
         raise ScenarioError([Issue("", f"invalid YAML: {where}{what}")], source) from None
-    except (yaml.YAMLError, RecursionError, ValueError) as exc:
+    except RecursionError:
+        raise ScenarioError([Issue("", "invalid YAML: document nested too deeply")],
+                            source) from None
+    except (yaml.YAMLError, ValueError) as exc:
         raise ScenarioError([Issue("", f"invalid YAML: {exc}")], source) from None
     return scenario_from_mapping(data, source=source)
 
@@ -306,10 +320,11 @@ def scenario_from_mapping(data: object, source: str = "<scenario>") -> Scenario:
     if not isinstance(data, Mapping):
         kind = "empty" if data is None else type(data).__name__
         raise ScenarioError([Issue("", f"must be a mapping of keys, got {kind}")], source)
+    fields = dict(data)
     try:
-        scenario = Scenario.model_validate(dict(data))
+        scenario = Scenario.model_validate(fields)
     except ValidationError as exc:
-        raise ScenarioError(_issues_from_pydantic(exc), source) from None
+        raise ScenarioError(_issues_from_pydantic(exc, fields), source) from None
     except RecursionError:
         raise ScenarioError([Issue("", "document nested too deeply")], source) from None
     issues = _semantic_issues(scenario)
@@ -385,14 +400,23 @@ _MESSAGES = {
 }
 
 
-def _issues_from_pydantic(exc: ValidationError) -> list[Issue]:
+def _short(value: object, limit: int = 60) -> str:
+    """``repr`` of a scalar, cut to ``limit`` characters; containers by type only.
+
+    An alias bomb can make a value with billions of elements: never repr a container.
+    """
+    if not isinstance(value, str | int | float | bool | None):
+        return type(value).__name__
+    text = repr(value) if not isinstance(value, int) or abs(value) < 10**limit else "<huge int>"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _issues_from_pydantic(exc: ValidationError, data: object = None) -> list[Issue]:
+    """Issues at YAML paths; ``data`` is the validated input, to tell keys from tags."""
     issues: list[Issue] = []
     seen: set[tuple[str, str]] = set()
     for err in exc.errors():
-        loc = list(err["loc"])
-        # pydantic tags union branches ("Agent", "float", "none"...) in the location;
-        # they are not part of the YAML path.
-        loc = [p for p in loc if isinstance(p, int) or not _is_branch_tag(p)]
+        loc = _yaml_loc(data, err["loc"])
         kind = err["type"]
         if kind == "extra_forbidden":
             key = str(loc[-1])
@@ -402,10 +426,12 @@ def _issues_from_pydantic(exc: ValidationError) -> list[Issue]:
                 msg += f" (allowed: {', '.join(allowed)})"
         elif kind == "literal_error":
             expected = (err.get("ctx") or {}).get("expected", "")
-            msg = f"must be one of {expected}, got {err.get('input')!r}"
+            msg = f"must be one of {expected}, got {_short(err.get('input'))}"
         elif kind in _MESSAGES:
             msg = _MESSAGES[kind].format(**(err.get("ctx") or {}))
-            if kind.endswith("_type") and kind != "model_type":
+            if kind == "float_type" and type(err.get("input")) is int:
+                msg += " of magnitude below 1.8e308"  # an int too large for a float
+            elif kind.endswith("_type") and kind != "model_type":
                 msg += f", got {type(err.get('input')).__name__}"
         else:
             msg = err["msg"]
@@ -414,6 +440,28 @@ def _issues_from_pydantic(exc: ValidationError) -> list[Issue]:
             seen.add((path, msg))
             issues.append(Issue(path, msg))
     return issues
+
+
+def _yaml_loc(data: object, loc: Sequence[int | str]) -> list[int | str]:
+    """The parts of a pydantic location that are YAML keys or indices.
+
+    pydantic tags union branches ("Agent", "float", "none"...) in the location. A part
+    is such a tag only if it looks like one and is not a key of the document there, so
+    a user's key named ``str`` is still reported where it is.
+    """
+    kept: list[int | str] = []
+    node = data
+    for part in loc:
+        if isinstance(node, Mapping) and part in node:
+            node = node[part]
+        elif isinstance(node, list) and isinstance(part, int) and -len(node) <= part < len(node):
+            node = node[part]
+        elif isinstance(part, str) and _is_branch_tag(part):
+            continue
+        else:
+            node = None  # a missing key: nothing below it
+        kept.append(part)
+    return kept
 
 
 def _is_branch_tag(part: str) -> bool:
@@ -430,8 +478,10 @@ def _semantic_issues(s: Scenario) -> list[Issue]:
     from .registry import LAWS  # late: the registry imports the laws, not the loader
 
     issues: list[Issue] = []
-    if s.n_steps > MAX_STEPS:
-        issues.append(Issue("dt", f"duration/dt = {s.n_steps} steps exceeds {MAX_STEPS}"))
+    steps = s.duration / s.dt  # inf for dt: 5e-324, where n_steps cannot be an int
+    if not math.isfinite(steps) or s.n_steps > MAX_STEPS:
+        shown = s.n_steps if math.isfinite(steps) else steps
+        issues.append(Issue("dt", f"duration/dt = {shown} steps exceeds {MAX_STEPS}"))
     if s.dt > s.duration:
         issues.append(Issue("dt", f"must be <= duration ({s.duration})"))
     everyone = [(f"agents[{k}]", a) for k, a in enumerate(s.agents)]
@@ -455,7 +505,8 @@ def _agent_issues(s: Scenario, path: str, a: Agent, laws: Mapping[str, Any]) -> 
     issues: list[Issue] = []
     spec = laws.get(a.law)
     if spec is None:
-        issues.append(Issue(f"{path}.law", f"unknown law {a.law!r}{_suggest(a.law, list(laws))}"
+        issues.append(Issue(f"{path}.law", f"unknown law {_short(a.law)}"
+                            f"{_suggest(a.law, list(laws))}"
                             f" (known: {', '.join(sorted(laws))})"))
     else:
         if a.role not in spec.roles:
@@ -464,10 +515,11 @@ def _agent_issues(s: Scenario, path: str, a: Agent, laws: Mapping[str, Any]) -> 
         if spec.needs_turn_rate and a.turn_rate is None:
             issues.append(Issue(f"{path}.turn_rate", f"is required by law {a.law!r}"))
     gains_model = LeaderGains if a.role == "leader" else FollowerGains
+    merged = {**s.gains_for_role(a.role).model_dump(), **a.gains}
     try:
-        gains_model.model_validate({**s.gains_for_role(a.role).model_dump(), **a.gains})
+        gains_model.model_validate(merged)
     except ValidationError as exc:
-        for issue in _issues_from_pydantic(exc):
+        for issue in _issues_from_pydantic(exc, merged):
             sub = issue.path
             msg = issue.message
             if not sub:
@@ -488,14 +540,42 @@ def _agent_issues(s: Scenario, path: str, a: Agent, laws: Mapping[str, Any]) -> 
     return issues
 
 
+#: At most this many overlapping pairs of starting disks are listed: n agents put at one
+#: spot make n^2/2 pairs, and the first few say what is wrong. A choice.
+MAX_OVERLAPS_LISTED = 20
+
+
 def _overlap_issues(radius: float, placed: Sequence[tuple[str, Agent]]) -> list[Issue]:
+    """Pairs of starting disks whose centres are closer than 2*radius, in agent order.
+
+    Candidates come from a grid of square cells twice that wide, so a pair can only
+    lie in neighbouring cells, and 20,000 agents take linear, not quadratic, time.
+    Cells are computed exactly (fractions), so no coordinate is too large for them.
+    """
+    size = 2 * radius
+    cell = Fraction(2 * size) if math.isfinite(2 * size) else None  # None: one cell
+
+    def cell_of(v: float) -> int:
+        return 0 if cell is None else math.floor(Fraction(v) / cell)
+
+    grid: dict[tuple[int, int], list[int]] = {}
     issues: list[Issue] = []
-    for k, (pa, a) in enumerate(placed):
-        for pb, b in placed[k + 1:]:
+    for j, (pb, b) in enumerate(placed):
+        cx, cy = cell_of(b.position[0]), cell_of(b.position[1])
+        near = sorted(i for dx in (-1, 0, 1) for dy in (-1, 0, 1)
+                      for i in grid.get((cx + dx, cy + dy), ()))
+        for i in near:
+            pa, a = placed[i]
             d = math.dist(a.position, b.position)
-            if d < 2 * radius:
+            if d < size:
                 issues.append(Issue(f"{pb}.position", f"disk overlaps {pa} (agent {a.id}): centres"
-                                    f" {d:.3f} m apart < 2*safety_radius = {2 * radius} m"))
+                                    f" {d:.3f} m apart < 2*safety_radius = {size} m"))
+        if len(issues) > MAX_OVERLAPS_LISTED:
+            del issues[MAX_OVERLAPS_LISTED:]
+            issues.append(Issue("agents", f"more starting disks overlap; the first"
+                                f" {MAX_OVERLAPS_LISTED} pairs are listed"))
+            break
+        grid.setdefault((cx, cy), []).append(j)
     return issues
 
 

@@ -1,0 +1,61 @@
+# What each malformed file in this directory must produce; see README.md.
+# issues: the complete list, in order: exact `path` ("" = the whole file) and a
+#   fragment of `message`.
+# run: the file loads, and `circnav run` must stop with this exit code, status and reason.
+
+invalid_yaml_syntax.yaml:
+  issues: [{path: "", message: "invalid YAML: line 7, column 55: expected ',' or ']', but got '}'"}]
+unknown_law.yaml:
+  issues: [{path: "agents[0].law", message: "unknown law 'papr'; did you mean 'paper'? (known: constant_turn, paper)"}]
+duplicate_agent_ids.yaml:
+  issues: [{path: "agents[1].id", message: "duplicate id 1 (also agents[0])"}]
+overlapping_start.yaml:
+  issues: [{path: "agents[1].position", message: "disk overlaps agents[0] (agent 1): centres 5.000 m apart < 2*safety_radius = 6.0 m"}]
+event_after_duration.yaml:
+  issues: [{path: "events[0].time", message: "2.5 is after the end of the run (duration 2.0)"}]
+event_negative_time.yaml:
+  issues: [{path: "events[0].time", message: "must be >= 0"}]
+event_without_action.yaml:
+  issues: [{path: "events[0]", message: "needs exactly one of 'add' or 'remove'"}]
+remove_unknown_agent.yaml:
+  issues: [{path: "events[0].remove", message: "unknown agent id 7"}]
+remove_twice.yaml:
+  issues: [{path: "events[1].remove", message: "agent 2 is not present at t = 1.0"}]
+entering_overlap.yaml:
+  run: {exit: 3, status: aborted, reason: "events[0].add: entering agent 3 at t = 0.5 s overlaps agent 1"}
+misspelt_key.yaml:
+  issues:
+    - {path: "duration", message: "is required"}
+    - {path: "duraton", message: "unknown key; did you mean 'duration'?"}
+misspelt_agent_key.yaml:
+  issues: [{path: "agents[1].sped", message: "unknown key; did you mean 'speed'?"}]
+wrong_type.yaml:
+  issues: [{path: "agents[0].speed", message: "must be a number, got str"}]
+bool_id.yaml:
+  issues: [{path: "agents[0].id", message: "must be an integer, got bool"}]
+nan_value.yaml:
+  issues: [{path: "agents[0].heading", message: "must be a finite number (not NaN or infinity)"}]
+inf_value.yaml:
+  issues: [{path: "agents[1].position[1]", message: "must be a finite number (not NaN or infinity)"}]
+negative_speed.yaml:
+  issues: [{path: "agents[1].speed", message: "must be > 0"}]
+zero_dt.yaml:
+  issues: [{path: "dt", message: "must be > 0"}]
+tiny_dt.yaml:
+  issues: [{path: "dt", message: "duration/dt = inf steps exceeds 50000000"}]
+huge_id.yaml:
+  issues: [{path: "agents[1].id", message: "must be <= 9223372036854775807"}]
+duplicate_yaml_key.yaml:
+  issues: [{path: "", message: "invalid YAML: line 6, column 1: duplicate key 'dt'"}]
+non_string_key.yaml:
+  issues: [{path: "", message: "invalid YAML: line 8, column 97: mapping keys must be strings, got int 1"}]
+not_a_mapping.yaml:
+  issues: [{path: "", message: "must be a mapping of keys, got list"}]
+empty.yaml:
+  issues: [{path: "", message: "must be a mapping of keys, got empty"}]
+binary_garbage.yaml:
+  issues: [{path: "", message: "cannot read file: 'utf-8' codec can't decode byte 0xff in position 0"}]
+alias_bomb.yaml:
+  issues: [{path: "topology", message: "must be one of 'static' or 'nearest', got list"}]
+deep_nesting.yaml:
+  issues: [{path: "", message: "invalid YAML: document nested too deeply"}]

@@ -1,0 +1,2 @@
+- name: a-list-not-a-mapping
+  duration: 2.0

@@ -1,0 +1,7 @@
+name: tiny-dt
+seed: 0
+duration: 1e308
+dt: 5e-324
+agents:
+  - {id: 1, role: leader, position: [-10, 0], speed: 30, heading: 0.0, law: constant_turn, turn_rate: 0.0}
+  - {id: 2, role: follower, position: [10, 0], speed: 30, heading: 3.14159, law: constant_turn, turn_rate: 0.0}
