@@ -39,7 +39,7 @@ def _cond(name: str, holds: bool | None, detail: str, *, counted: bool = True,
 def check_scenario(s: Scenario) -> dict[str, Any]:
     """Every condition for every initial agent, as a JSON-ready mapping."""
     world = World(s)
-    world._update_graph()  # the graph the run would start with
+    world.start()  # the graph the run would start with
     graph = world.graph
     agents: list[dict[str, Any]] = []
     leader_intervals: dict[int, tuple[float, float]] = {}
@@ -128,7 +128,7 @@ def _follower_conditions(world: World, c: int) -> list[dict[str, Any]]:
     b = world.agents[j]
     g = world.gains[c]
     assert isinstance(g, FollowerGains)
-    sigma = world._follower_sigma(a.id)
+    sigma = world.follower_sigma(a.id)
     rho = a.speed / b.speed
     derived = follower.derived_e2_bar(rho, g.e1_bar, sigma)
     e2_bar = derived if g.e2_bar is None else g.e2_bar

@@ -39,6 +39,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--force", action="store_true",
                      help="write into a non-empty directory that holds another run")
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    run.add_argument("--animate", action="store_true",
+                     help="also write animation.gif (and .mp4 where ffmpeg exists)")
     check = sub.add_parser("check", help="check the theorems' conditions at t = 0")
     check.add_argument("scenario")
     check.add_argument("--json", action="store_true", help="machine-readable output")
@@ -116,7 +118,7 @@ def _progress(quiet: bool) -> tuple[Callable[[float], None] | None, Callable[[],
 
 
 def _run(args: argparse.Namespace) -> int:
-    from .render import save_figures
+    from .render import animate, save_figures
     from .world import simulate
 
     try:
@@ -137,6 +139,8 @@ def _run(args: argparse.Namespace) -> int:
         write_results(result, out, __version__)
         if not args.no_figures:
             save_figures(result, out, ranges=_ranges(scenario))
+        if args.animate:
+            animate(result, out)
     if not args.quiet:
         _report(result, out)
     if result.status != "completed":

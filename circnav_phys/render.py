@@ -269,3 +269,77 @@ def save_figures(r: RunResult, out: Path, ranges: Any = None) -> list[Path]:
         plt.close(f)
         written.append(path)
     return written
+
+
+#: Frame budget of an animation, whatever the run's length: memory stays bounded.
+MAX_FRAMES = 150
+
+
+def animate(r: RunResult, out: Path, max_frames: int = MAX_FRAMES, fps: int = 15) -> list[Path]:
+    """Write ``animation.gif`` (and ``animation.mp4`` where ffmpeg is available): disks,
+    trails, target, desired circles and out-neighbour arrows.
+
+    At most ``max_frames`` frames, evenly spaced over the run; each is quantised to a
+    256-colour palette as soon as it is drawn, so memory is about 0.3 MB per frame.
+    """
+    plt = _plt()
+    from matplotlib import animation
+    from PIL import Image
+
+    out.mkdir(parents=True, exist_ok=True)
+    frames = np.unique(np.linspace(0, len(r.t) - 1, min(max_frames, len(r.t))).astype(int))
+    fig, ax = plt.subplots(figsize=(5.0, 5.0), dpi=90)
+    finite_x, finite_y = r.x[np.isfinite(r.x)], r.y[np.isfinite(r.y)]
+    pad = 2 * r.safety_radius
+    lo = min(finite_x.min(), finite_y.min()) - pad
+    hi = max(finite_x.max(), finite_y.max()) + pad
+    trail = max(1, len(r.t) // 20)
+
+    def draw(i: int) -> None:
+        ax.clear()
+        ax.set_xlim(lo, hi)
+        ax.set_ylim(lo, hi)
+        ax.set_aspect("equal")
+        ax.plot(*r.target, "k*", ms=9)
+        for k in range(len(r.ids)):
+            if not math.isfinite(r.x[i, k]):
+                continue
+            c = _colour(k)
+            radius = r.desired_radius.get(int(r.ids[k]), math.nan)
+            if math.isfinite(radius):
+                ax.add_patch(plt.Circle(r.target, radius, fill=False, color=c, lw=0.4,
+                                        ls=":"))
+            ax.plot(r.x[max(0, i - trail):i + 1, k], r.y[max(0, i - trail):i + 1, k],
+                    color=c, lw=0.8)
+            ax.add_patch(plt.Circle((r.x[i, k], r.y[i, k]), r.safety_radius, color=c,
+                                    alpha=0.35))
+            ax.annotate(str(int(r.ids[k])), (r.x[i, k], r.y[i, k]), ha="center",
+                        va="center", fontsize=7)
+            j = int(r.out_neighbour[i, k])
+            if j >= 0:
+                m = _col(r, j)
+                ax.annotate("", xy=(r.x[i, m], r.y[i, m]), xytext=(r.x[i, k], r.y[i, k]),
+                            arrowprops={"arrowstyle": "->", "color": "k", "lw": 0.6})
+        hits = [c for c in r.contacts if c.start <= r.t[i] and (c.end >= r.t[i]
+                                                                 or not math.isfinite(c.end))]
+        ax.set_title(f"{r.scenario_name}  t = {r.t[i]:.2f} s"
+                     + (f"  CONTACT x{len(hits)}" if hits else ""),
+                     color="red" if hits else "black", fontsize=9)
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+
+    images = []
+    for i in frames:
+        draw(int(i))
+        fig.canvas.draw()
+        rgba = np.asarray(fig.canvas.buffer_rgba())
+        images.append(Image.fromarray(rgba[..., :3]).quantize(colors=256))
+    written = [out / "animation.gif"]
+    images[0].save(written[0], save_all=True, append_images=images[1:],
+                   duration=int(1000 / fps), loop=0)
+    if animation.writers.is_available("ffmpeg"):
+        anim = animation.FuncAnimation(fig, lambda n: draw(int(frames[n])), frames=len(frames))
+        anim.save(out / "animation.mp4", writer="ffmpeg", fps=fps)
+        written.append(out / "animation.mp4")
+    plt.close(fig)
+    return written

@@ -130,6 +130,13 @@ class World:
 
     # ------------------------------------------------------------------ the loop
 
+    def start(self) -> None:
+        """The state at t = 0: events due then, the first sensing sample and graph, and
+        the first frame. :func:`simulate` calls it; ``circnav check`` uses the graph."""
+        self._apply_events()
+        self._update_graph()
+        self._rec.record(self)
+
     def step(self) -> None:
         """Advance one step of ``dt``. Raises :class:`_Stop` to end the run.
 
@@ -292,7 +299,7 @@ class World:
         if a.role == "leader":
             return LawParams(target, self.sigma[c], self.radius.get(a.id), gains,
                              a.turn_rate)
-        sigma = self._follower_sigma(a.id)
+        sigma = self.follower_sigma(a.id)
         e2_bar = None
         j_id = self.graph.out.get(a.id)
         if isinstance(gains, FollowerGains) and j_id is not None:
@@ -303,7 +310,7 @@ class World:
                 e2_bar = follower.derived_e2_bar(rho, gains.e1_bar, sigma)
         return LawParams(target, sigma, None, gains, a.turn_rate, e2_bar)
 
-    def _follower_sigma(self, aid: int) -> int:
+    def follower_sigma(self, aid: int) -> int:
         """Direction of the leader at the end of the follower's path (else of the first
         leader in the scenario, else anticlockwise)."""
         root = self.graph.root.get(aid)
@@ -574,9 +581,7 @@ def simulate(
     n_steps = scenario.n_steps
     tick = max(1, n_steps // 100)
     try:
-        world._apply_events()  # events at t = 0 belong to the first frame
-        world._update_graph()
-        world._rec.record(world)
+        world.start()
         for k in range(n_steps):
             world.step()
             if k % tick == 0:

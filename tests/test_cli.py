@@ -116,3 +116,15 @@ def test_a_diverged_run_exits_3_and_writes_everything_computed(tmp_path):
     assert summary["monitors"]["nonfinite"] == 1
     assert summary["monitors_first"]["nonfinite"]["agent"] == 9
     assert (out / "overview.png").is_file()
+
+
+def test_animate_writes_a_bounded_gif(tmp_path):
+    from PIL import Image
+
+    from circnav_phys.render import MAX_FRAMES
+
+    out = tmp_path / "out"
+    main(["run", str(_write(tmp_path)), "--out", str(out), "--quiet", "--no-figures",
+          "--animate"])
+    with Image.open(out / "animation.gif") as gif:
+        assert 10 < gif.n_frames <= MAX_FRAMES
