@@ -98,6 +98,10 @@ class Recording(_Model):
 
     #: keep one sample every ``every`` steps (the final state is always kept).
     every: Annotated[int, Field(ge=1)] = 1
+    #: ``full`` keeps the frames ``every`` selects; ``summary`` keeps only the first and
+    #: the last frame, so memory does not grow with the duration (sweeps, huge runs).
+    #: Contacts, monitors, switches and the exact minimum distance are kept either way.
+    keep: Literal["full", "summary"] = "full"
 
 
 class LeaderGains(_Model):

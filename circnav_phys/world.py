@@ -95,6 +95,13 @@ class World:
             for a in self.agents
         ])
         self.gains = [s.gains_for(a) for a in self.agents]
+        # Per-step lookups, made once: Python floats and functions by column.
+        self._speed_l: list[float] = self.speed.tolist()
+        self._turn_limit_l: list[float] = self.turn_limit.tolist()
+        self._law_fns = [LAWS[a.law].fn for a in self.agents]
+        self._rate_from_body = s.sensor.neighbour_rate == "body"
+        self._params_cache: dict[int, LawParams] = {}  # per column; cleared with the graph
+        self._link_in: dict[int, int | None] | None = None  # edges the graph was built from
         self.sigma = [1 if a.direction == "ccw" else -1 for a in self.agents]
         self.radius: dict[int, float] = {}
         self.turn_limit_binds: dict[int, int] = {}
@@ -105,6 +112,8 @@ class World:
         self.bodies: dict[int, pymunk.Body] = {}
         self._shape_owner: dict[pymunk.Shape, int] = {}
         self._row_col = np.zeros(0, dtype=np.intp)
+        self._row_speed = np.zeros(0)
+        self._record_mode = s.physics.contact == "record"
         self.contacts = ContactLog(s.safety_radius)
         self.monitors: list[MonitorEvent] = []
         self._active_monitor: set[tuple[int, str]] = set()
@@ -209,8 +218,8 @@ class World:
         for aid in sensed:
             j = choice.unseen.get(aid)
             self._monitor(aid, "neighbour_unseen", math.nan, j is not None,
-                          f"follower {aid}: its fixed out-neighbour {j} is not sensed"
-                          " (out of range or hidden); holding its turn rate")
+                          lambda aid=aid, j=j: f"follower {aid}: its fixed out-neighbour {j}"
+                          " is not sensed (out of range or hidden); holding its turn rate")
         out: dict[int, int | None] = dict(choice.out)
         out.update({int(self.ids[c]): None for c in present if self.roles[c] == "leader"})
         readings = {i: sensed[i][j] for i, j in choice.out.items() if j is not None}
@@ -218,7 +227,15 @@ class World:
         self._hold(readings)
 
     def _link(self, out: dict[int, int | None]) -> None:
-        """Install the graph from effective edges ``out``: log switches, check paths."""
+        """Install the graph from effective edges ``out``: log switches, check paths.
+
+        Unchanged edges give the same graph, no switch and no monitor change, so the
+        graph (and the laws' parameters derived from it) is kept as it is.
+        """
+        if out == self._link_in:
+            return
+        self._link_in = out
+        self._params_cache.clear()
         old = self.graph.out
         leaders = {i for i in out if self.roles[self.col[i]] == "leader"}
         graph = build_graph(out, leaders)
@@ -256,38 +273,48 @@ class World:
                                         float(self.speed[cj]))
 
     def _guide(self) -> FloatArray:
-        """Evaluate every present agent's law, leaders first, then down the graph."""
-        u = self.u.copy()
-        done: set[int] = set()
-        for aid in self.graph.order:
-            c = self.col[aid]
-            a = self.agents[c]
-            seen = self._observe(c, done)
-            params = self._params(c)
-            me = SelfState(self.t, float(self.pos[c, 0]), float(self.pos[c, 1]),
-                           float(self.gamma[c]), float(self.speed[c]), float(self.u[c]))
-            cmd = LAWS[a.law].fn(me, seen, params)
-            self._check_command(aid, c, cmd)
-            value = cmd.u
-            limit = self.turn_limit[c]
-            if abs(value) > limit:
-                value = math.copysign(limit, value)
-                self.turn_limit_binds[aid] = self.turn_limit_binds.get(aid, 0) + 1
-            u[c] = value
-            self.u[c] = value  # visible to followers evaluated after it this step
-            done.add(aid)
-        return u
+        """Evaluate every present agent's law, leaders first, then down the graph.
 
-    def _observe(self, c: int, done: set[int]) -> Neighbour | None:
-        """The follower's held observation of its out-neighbour (None: sees nobody)."""
-        aid = int(self.ids[c])
+        State is read from Python lists made once per step (``ndarray.tolist`` gives
+        the same floats as indexing, without a numpy scalar per read).
+        """
+        u = self.u.tolist()
+        pos = self.pos.tolist()
+        gamma = self.gamma.tolist()
+        speed = self._speed_l
+        t = self.t
+        col = self.col
+        try:
+            for aid in self.graph.order:
+                c = col[aid]
+                seen = self._observe(aid, u)
+                params = self._params_cache.get(c)
+                if params is None:
+                    params = self._params_cache[c] = self._params(c)
+                me = SelfState(t, pos[c][0], pos[c][1], gamma[c], speed[c], u[c])
+                cmd = self._law_fns[c](me, seen, params)
+                self._check_command(aid, c, cmd)
+                value = cmd.u
+                limit = self._turn_limit_l[c]
+                if abs(value) > limit:
+                    value = math.copysign(limit, value)
+                    self.turn_limit_binds[aid] = self.turn_limit_binds.get(aid, 0) + 1
+                u[c] = value  # visible to followers evaluated after it this step
+        finally:
+            self.u = np.array(u, dtype=np.float64)  # also when a command diverged
+        return self.u
+
+    def _observe(self, aid: int, u: list[float]) -> Neighbour | None:
+        """The follower's held observation of its out-neighbour (None: sees nobody).
+
+        ``u`` holds this step's commands so far (earlier agents in the order)."""
         held = self._held.get(aid)
         if held is None:
             return None
-        if self._sampled and self.scenario.sensor.neighbour_rate == "body":
+        if self._sampled and self._rate_from_body:
             # j's command of this step: j is evaluated first unless there is a cycle, in
             # which case it is j's previous command (the cycle is reported as no_path).
-            held = held._replace(turn_rate=float(self.u[self.col[held.id]]))
+            held = held._replace(turn_rate=u[self.col[held.id]])
             self._held[aid] = held
         return held
 
@@ -324,16 +351,19 @@ class World:
     def _check_command(self, aid: int, c: int, cmd: Command) -> None:
         terms = cmd.terms
         if isinstance(terms, leader.LeaderTerms):
-            self._monitor(aid, "leader_saturation", abs(terms.w) / float(self.speed[c]),
-                          terms.saturated, f"leader {aid}: |w| >= v, radial speed saturated")
+            self._monitor(aid, "leader_saturation", abs(terms.w) / self._speed_l[c],
+                          terms.saturated, lambda: f"leader {aid}: |w| >= v, radial speed"
+                          " saturated")
         elif isinstance(terms, follower.FollowerTerms):
             g = self.gains[c]
             assert isinstance(g, FollowerGains)
             thr = self.scenario.monitors.singular_A
-            self._monitor(aid, "singular_A", abs(terms.A), abs(terms.A) < thr,
-                          f"follower {aid}: |A| = {abs(terms.A):.3g} < {thr} (singular control)")
-            self._monitor(aid, "barrier_breach", abs(terms.z2), abs(terms.z2) >= g.eta,
-                          f"follower {aid}: |z2| = {abs(terms.z2):.4g} >= eta = {g.eta}")
+            a_abs, z2_abs = abs(terms.A), abs(terms.z2)
+            self._monitor(aid, "singular_A", a_abs, a_abs < thr,
+                          lambda: f"follower {aid}: |A| = {a_abs:.3g} < {thr} (singular"
+                          " control)")
+            self._monitor(aid, "barrier_breach", z2_abs, z2_abs >= g.eta,
+                          lambda: f"follower {aid}: |z2| = {z2_abs:.4g} >= eta = {g.eta}")
         if not math.isfinite(cmd.u):
             self._monitor(aid, "nonfinite", cmd.u, True, f"agent {aid}: command u = {cmd.u}")
             raise _Stop("diverged", f"non-finite command u = {cmd.u} for agent {aid} at"
@@ -345,24 +375,31 @@ class World:
                 return f"first monitor event for it: {m.kind} at t = {m.t:.6g} s"
         return "no earlier monitor event for it"
 
-    def _monitor(self, aid: int, kind: str, value: float, on: bool, detail: str) -> None:
-        """Log ``kind`` for ``aid`` when it turns on (once per episode)."""
+    def _monitor(self, aid: int, kind: str, value: float, on: bool,
+                 detail: str | Callable[[], str]) -> None:
+        """Log ``kind`` for ``aid`` when it turns on (once per episode).
+
+        ``detail`` may be a callable, formatted only when the event is logged: the
+        monitors are evaluated for every agent on every step and are almost always off.
+        """
         key = (aid, kind)
         if on and key not in self._active_monitor:
             self._active_monitor.add(key)
-            self.monitors.append(MonitorEvent(self.t, aid, kind, float(value), detail))
+            text = detail if isinstance(detail, str) else detail()
+            self.monitors.append(MonitorEvent(self.t, aid, kind, float(value), text))
         elif not on:
             self._active_monitor.discard(key)
 
     def _actuate(self, u: FloatArray) -> None:
-        cols = self._row_col
-        vx = self.speed[cols] * np.cos(self.gamma[cols])
-        vy = self.speed[cols] * np.sin(self.gamma[cols])
-        if self.scenario.physics.contact == "record":
-            _set_bodies(self.space, batch.BodyFields.VELOCITY, np.column_stack([vx, vy]))
+        g = self.gamma[self._row_col]
+        vel = np.empty((len(g), 2))
+        np.multiply(self._row_speed, np.cos(g), out=vel[:, 0])
+        np.multiply(self._row_speed, np.sin(g), out=vel[:, 1])
+        if self._record_mode:
+            _set_bodies(self.space, batch.BodyFields.VELOCITY, vel)
         else:
             current = _get_bodies(self.space, batch.BodyFields.VELOCITY).reshape(-1, 2)
-            force = _MASS * (np.column_stack([vx, vy]) - current) / self.dt
+            force = _MASS * (vel - current) / self.dt
             mag = np.hypot(force[:, 0], force[:, 1])
             cap = self.scenario.physics.max_force
             scale = np.where(mag > cap, cap / np.maximum(mag, 1e-300), 1.0)
@@ -434,6 +471,7 @@ class World:
         ids = _get_bodies_int(self.space)
         by_body = {b.id: self.col[aid] for aid, b in self.bodies.items()}
         self._row_col = np.array([by_body[int(i)] for i in ids], dtype=np.intp)
+        self._row_speed = self.speed[self._row_col]
 
     def _assign_leader_radii(self) -> None:
         """Leaders' radii: explicit, else Proposition propo:leaders_less at t = 0."""
@@ -513,11 +551,17 @@ class World:
 
 
 class _Recorder:
-    """Preallocated arrays, one row per recorded step (every ``recording.every``)."""
+    """Preallocated arrays, one row per recorded step (every ``recording.every``).
+
+    ``recording.keep: summary`` keeps two rows only: the frame at t = 0 and the latest
+    one (the final state, after :meth:`finish`), so memory is bounded whatever the
+    duration.
+    """
 
     def __init__(self, s: Scenario, n_agents: int) -> None:
         self.every = s.recording.every
-        rows = s.n_steps // self.every + 2
+        self.summary = s.recording.keep == "summary"
+        rows = 2 if self.summary else s.n_steps // self.every + 2
         self.t = np.full(rows, np.nan)
         self.x = np.full((rows, n_agents), np.nan)
         self.y = np.full((rows, n_agents), np.nan)
@@ -526,6 +570,7 @@ class _Recorder:
         self.out = np.full((rows, n_agents), -1, dtype=np.int64)
         self.n = 0
         self._last_k = -1
+        self._u_filled = False  # summary: the previous row's command is already set
 
     def record(self, w: World) -> None:
         if w.k == self._last_k:
@@ -539,11 +584,18 @@ class _Recorder:
         self.u[i] = np.where(w.present, w.u, np.nan)
         for aid, j in w.graph.out.items():
             self.out[i, w.col[aid]] = -1 if j is None else j
-        if i > 0:  # u[k] is the command over [t_k, t_k+1): fill the previous row
+        if i > 0 and not self._u_filled:
+            # u[k] is the command over [t_k, t_k+1): fill the previous row
             self.u[i - 1] = np.where(np.isfinite(self.x[i - 1]), w.u, np.nan)
+        self._u_filled = False
         self.n += 1
 
     def maybe_record(self, w: World) -> None:
+        if self.summary:
+            if self.n == 1 and not self._u_filled:  # row 0's command, over [0, dt)
+                self.u[0] = np.where(np.isfinite(self.x[0]), w.u, np.nan)
+                self._u_filled = True
+            return
         if w.k % self.every == 0:
             self.record(w)
 
@@ -569,12 +621,15 @@ def simulate(
     scenario: Scenario,
     progress: ProgressFn | None = None,
     stop_requested: Callable[[], bool] | None = None,
+    stop_on_contact: bool = False,
 ) -> RunResult:
     """Run ``scenario`` to its end (or until it diverges or is interrupted).
 
     ``progress`` is called with the fraction done, about a hundred times. Ctrl-C
     (KeyboardInterrupt) or ``stop_requested()`` ends the run with status ``aborted``;
-    everything computed so far is in the result.
+    everything computed so far is in the result. ``stop_on_contact`` ends it, also
+    ``aborted``, after the step in which the first contact began (sweeps: the outcome
+    is then known).
     """
     start = time.perf_counter()
     world = World(scenario)
@@ -584,6 +639,8 @@ def simulate(
         world.start()
         for k in range(n_steps):
             world.step()
+            if stop_on_contact and world.contacts.count:
+                raise _Stop("aborted", f"stopped at the first contact, t = {world.t:.6g} s")
             if k % tick == 0:
                 if progress is not None:
                     progress(k / n_steps)
