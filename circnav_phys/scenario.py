@@ -258,6 +258,18 @@ class ScenarioError(ValueError):
 class _StrictLoader(yaml.SafeLoader):
     """Safe YAML loader that refuses duplicate keys instead of keeping the last."""
 
+    def construct_object(self, node: yaml.Node, deep: bool = False) -> Any:
+        # PyYAML's constructors for explicit tags fail with bare IndexError, KeyError... on
+        # values such as `!!float ""` or `!!bool x`: make those errors with a position.
+        try:
+            return super().construct_object(node, deep)
+        except (ValueError, LookupError, AttributeError, TypeError):
+            tag = str(node.tag).replace("tag:yaml.org,2002:", "!!")
+            value = _short(node.value) if isinstance(node, yaml.ScalarNode) else node.id
+            raise yaml.constructor.ConstructorError(
+                None, None, f"cannot read {value} as {tag}", node.start_mark
+            ) from None
+
 
 def _construct_mapping(loader: _StrictLoader, node: yaml.MappingNode) -> dict[Any, Any]:
     loader.flatten_mapping(node)

@@ -375,3 +375,16 @@ def test_a_non_string_key_is_a_whole_file_error_with_line_and_column():
     assert exc.issues[0].path == ""
     assert "mapping keys must be strings, got int 1" in exc.issues[0].message
     assert re.search(r"line \d+, column \d+", exc.issues[0].message)
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ('dt: !!float ""\n', "line 1, column 5: cannot read '' as !!float"),
+    ("seed: !!int\n", "line 1, column 7: cannot read '' as !!int"),
+    ("topology: !!bool x\n", "line 1, column 11: cannot read 'x' as !!bool"),
+    ("name: !!timestamp x\n", "line 1, column 7: cannot read 'x' as !!timestamp"),
+])
+def test_an_explicit_tag_on_a_bad_value_is_a_yaml_error_with_its_position(text, message):
+    # PyYAML raised bare IndexError, KeyError or AttributeError for these (found by fuzzing).
+    exc = check_property(text)
+    assert isinstance(exc, ScenarioError)
+    assert exc.issues == [("", f"invalid YAML: {message}")]
