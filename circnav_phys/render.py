@@ -275,11 +275,14 @@ def save_figures(r: RunResult, out: Path, ranges: Any = None) -> list[Path]:
 MAX_FRAMES = 150
 
 
-def animate(r: RunResult, out: Path, max_frames: int = MAX_FRAMES, fps: int = 15) -> list[Path]:
+def animate(
+    r: RunResult, out: Path, max_frames: int | None = None, fps: int = 15
+) -> list[Path]:
     """Write ``animation.gif`` (and ``animation.mp4`` where ffmpeg is available): disks,
     trails, target, desired circles and out-neighbour arrows.
 
-    At most ``max_frames`` frames, evenly spaced over the run; each is quantised to a
+    At most ``max_frames`` (default :data:`MAX_FRAMES`) frames, evenly spaced over the
+    run; each is quantised to a
     256-colour palette as soon as it is drawn, so memory is about 0.3 MB per frame.
     """
     plt = _plt()
@@ -287,7 +290,8 @@ def animate(r: RunResult, out: Path, max_frames: int = MAX_FRAMES, fps: int = 15
     from PIL import Image
 
     out.mkdir(parents=True, exist_ok=True)
-    frames = np.unique(np.linspace(0, len(r.t) - 1, min(max_frames, len(r.t))).astype(int))
+    budget = MAX_FRAMES if max_frames is None else max_frames
+    frames = np.unique(np.linspace(0, len(r.t) - 1, min(budget, len(r.t))).astype(int))
     fig, ax = plt.subplots(figsize=(5.0, 5.0), dpi=90)
     finite_x, finite_y = r.x[np.isfinite(r.x)], r.y[np.isfinite(r.y)]
     pad = 2 * r.safety_radius

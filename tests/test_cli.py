@@ -118,13 +118,14 @@ def test_a_diverged_run_exits_3_and_writes_everything_computed(tmp_path):
     assert (out / "overview.png").is_file()
 
 
-def test_animate_writes_a_bounded_gif(tmp_path):
+def test_animate_writes_a_gif_within_the_frame_budget(tmp_path, monkeypatch):
     from PIL import Image
 
-    from circnav_phys.render import MAX_FRAMES
+    from circnav_phys import render
 
+    monkeypatch.setattr(render, "MAX_FRAMES", 12)  # 2,001 recorded states, 12 frames
     out = tmp_path / "out"
     main(["run", str(_write(tmp_path)), "--out", str(out), "--quiet", "--no-figures",
           "--animate"])
     with Image.open(out / "animation.gif") as gif:
-        assert 10 < gif.n_frames <= MAX_FRAMES
+        assert gif.n_frames == 12

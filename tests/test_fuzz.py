@@ -54,8 +54,9 @@ FIELD_NAMES = {
     for name in obj.model_fields
 }
 
-#: Per-case deadline: generous for a slow CI machine, far below any hang.
-DEADLINE_MS = 5_000
+#: Per-case deadline: a hang guard, not a speed target (these machines are shared: a
+#: 10,000-level document once took 7 s under load). Far below any real hang.
+DEADLINE_MS = 60_000
 FAST = 1
 SLOW = 20
 
