@@ -43,7 +43,7 @@ class MonitorEvent(NamedTuple):
     """Agent id."""
     kind: str
     """singular_A | barrier_breach | leader_saturation | nonfinite | no_path |
-    entry_refused."""
+    neighbour_unseen | entry_refused."""
     value: float
     """The monitored quantity (|A|, |z2|, |w|/v, u ...), NaN where none applies."""
     detail: str
