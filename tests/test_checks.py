@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 from importlib import resources
+from pathlib import Path
 
 import pytest
 import yaml
@@ -27,7 +28,8 @@ TABLE_1 = {
 
 
 def _default_path():
-    return str(resources.files("circnav_phys").joinpath("data/default.yaml"))
+    """A fixed near-formation scenario (every counted condition holds at t = 0)."""
+    return str(Path(__file__).parent / "data" / "near_formation.yaml")
 
 
 def _conditions(report, agent):
@@ -35,9 +37,14 @@ def _conditions(report, agent):
     return {c["name"]: c for c in ag["conditions"]}
 
 
-def test_default_scenario_satisfies_every_counted_condition(capsys):
+def test_near_formation_scenario_satisfies_every_counted_condition(capsys):
     assert main(["check", _default_path()]) == 0
     assert "all conditions hold" in capsys.readouterr().out
+
+
+def test_bundled_default_scenario_satisfies_every_counted_condition(capsys):
+    default = str(resources.files("circnav_phys").joinpath("data/default.yaml"))
+    assert main(["check", default]) == 0
 
 
 def test_table_1_fails_and_names_follower_2s_barrier(capsys, tmp_path):

@@ -7,7 +7,7 @@ simulation and compared with the paper's own formulas.
 from __future__ import annotations
 
 import math
-from importlib import resources
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -25,9 +25,12 @@ GAINS_L = {"k_r": 2.0, "alpha": 0.5, "k_phi": 3.0, "beta": 0.5}
 GAINS_F = {"mu": 0.5, "kappa": 2.0, "eta": 0.65, "oplus": 2.0, "e1_bar": 0.8}
 
 
+NEAR_FORMATION = Path(__file__).parent / "data" / "near_formation.yaml"
+
+
 def _default() -> dict:
-    text = resources.files("circnav_phys").joinpath("data/default.yaml").read_text()
-    return yaml.safe_load(text)
+    """A fixed near-formation scenario whose behaviour these tests were measured on."""
+    return yaml.safe_load(NEAR_FORMATION.read_text())
 
 
 def _leader(position, heading, direction="ccw", radius=8.0, speed=28.0, **extra):
