@@ -106,6 +106,16 @@ def _mark_events(r: RunResult, ax: Axes) -> None:
         ax.axvline(t, color="black", lw=1.0)
 
 
+def _finish_time_panel(r: RunResult, ax: Axes, ylabel: str, title: str,
+                       legend: dict[str, Any] | None = None) -> None:
+    """Event marks, axis labels, title and legend shared by the panels over time."""
+    _mark_events(r, ax)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend(**(legend or {"fontsize": 7}))
+
+
 def _col(r: RunResult, agent: int) -> int:
     hits = np.flatnonzero(r.ids == agent)
     return int(hits[0]) if len(hits) else 0
@@ -135,11 +145,7 @@ def plot_distance_from_target(r: RunResult, ax: Axes | None = None) -> Figure:
         radius = r.desired_radius.get(int(r.ids[k]), math.nan)
         if math.isfinite(radius):
             ax.axhline(radius, color=c, ls="--", lw=0.7)
-    _mark_events(r, ax)
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("distance from target (m)")
-    ax.set_title("(b) Distance from the target")
-    ax.legend(fontsize=7)
+    _finish_time_panel(r, ax, "distance from target (m)", "(b) Distance from the target")
     return fig
 
 
@@ -156,11 +162,7 @@ def plot_control_inputs(r: RunResult, ax: Axes | None = None) -> Figure:
             ax.set_ylim(lo - 0.5 * span, hi + 0.5 * span)
             ax.text(0.01, 0.98, "y-axis clipped: spikes beyond", transform=ax.transAxes,
                     va="top", fontsize=7, color="red")
-    _mark_events(r, ax)
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("u (rad/s)")
-    ax.set_title("(c) Control inputs")
-    ax.legend(fontsize=7)
+    _finish_time_panel(r, ax, "u (rad/s)", "(c) Control inputs")
     return fig
 
 
@@ -184,11 +186,9 @@ def plot_inter_agent_distances(r: RunResult, ax: Axes | None = None) -> Figure:
                 dmin[i] = cKDTree(p).query(p, k=2)[0][:, 1].min()
         ax.plot(r.t, dmin, lw=1.0, color="k", label="minimum over pairs")
     ax.axhline(2 * r.safety_radius, color="red", ls="--", lw=1.0, label="2 R_s")
-    _mark_events(r, ax)
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("inter-agent distance (m)")
-    ax.set_title(f"(d) Inter-agent distances (min {r.min_distance:.3g} m)")
-    ax.legend(fontsize=6, ncol=2)
+    _finish_time_panel(r, ax, "inter-agent distance (m)",
+                       f"(d) Inter-agent distances (min {r.min_distance:.3g} m)",
+                       legend={"fontsize": 6, "ncol": 2})
     return fig
 
 
