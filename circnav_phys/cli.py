@@ -3,6 +3,8 @@
 Exit codes (``run``): 0 completed without contact, 1 completed with contacts,
 2 invalid input or usage, 3 stopped early (diverged or aborted).
 (``check``): 0 every condition holds, 1 some condition fails, 2 invalid input.
+(``sweep``): 0 every sample finished, 2 invalid input, 3 interrupted (finished samples
+are saved; rerun to resume).
 """
 
 from __future__ import annotations
@@ -44,6 +46,15 @@ def _parser() -> argparse.ArgumentParser:
     check = sub.add_parser("check", help="check the theorems' conditions at t = 0")
     check.add_argument("scenario")
     check.add_argument("--json", action="store_true", help="machine-readable output")
+    sweep = sub.add_parser("sweep", help="Monte-Carlo sweep of a base scenario (resumable)")
+    sweep.add_argument("sweep", help="sweep YAML")
+    sweep.add_argument("--out", required=True, help="output directory (rerun to resume)")
+    sweep.add_argument("--workers", type=int, default=None,
+                       help="local worker processes (default: all cores)")
+    sweep.add_argument("--scheduler", default=None,
+                       help="address of a Dask distributed scheduler, tcp://HOST:PORT")
+    sweep.add_argument("--quiet", action="store_true", help="no progress or report on stderr")
+    sweep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     return p
 
 
@@ -56,6 +67,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exc.code or 0)
     if args.command == "run":
         return _run(args)
+    if args.command == "sweep":
+        return _sweep(args)
     return _check(args)
 
 
@@ -197,3 +210,34 @@ def _check(args: argparse.Namespace) -> int:
     else:
         print(format_report(report))
     return EXIT_OK if report["all_hold"] else EXIT_CONTACT
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from .sweep import SweepError, load_sweep, run_sweep
+
+    if args.workers is not None and args.workers < 1:
+        print("circnav sweep: --workers must be >= 1", file=sys.stderr)
+        return EXIT_INVALID
+    try:
+        sweep = load_sweep(args.sweep)
+    except SweepError as exc:
+        print(exc, file=sys.stderr)
+        return EXIT_INVALID
+    previous = signal.signal(signal.SIGTERM, signal.default_int_handler)  # as Ctrl-C
+    try:
+        run = run_sweep(sweep, Path(args.out), workers=args.workers, scheduler=args.scheduler,
+                        progress=not args.quiet, figures=not args.no_figures)
+    except SweepError as exc:
+        print(exc, file=sys.stderr)
+        return EXIT_INVALID
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    if not args.quiet:
+        counts: dict[str, int] = {}
+        for row in run.rows:
+            counts[row["outcome"]] = counts.get(row["outcome"], 0) + 1
+        state = "complete" if run.complete else "interrupted: rerun to resume"
+        print(f"{len(run.rows)}/{sweep.spec.samples} samples ({run.ran} now; {state}): "
+              + ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))
+              + f"\n  results in {args.out}/", file=sys.stderr)
+    return EXIT_OK if run.complete else EXIT_STOPPED

@@ -41,6 +41,7 @@ import numpy as np
 import numpy.typing as npt
 import pymunk
 import pymunk.batch as batch
+from scipy.spatial import cKDTree
 
 from . import follower, leader
 from .contacts import ContactLog
@@ -58,6 +59,8 @@ ProgressFn = Callable[[float], None]
 #: Collision type shared by every agent shape; the agent-agent handler is registered once.
 AGENT_COLLISION_TYPE = 1
 _MASS = 1.0
+#: Up to this many agents the recorded-frame minimum distance is a dense matrix.
+_DENSE_PAIRS_MAX = 256
 
 
 class _Stop(Exception):
@@ -133,7 +136,8 @@ class World:
         self.reason = ""
 
         for a in s.agents:
-            self._add_agent(a)
+            self._add_agent(a, refresh=False)
+        self._refresh_rows()  # once: per agent it would make construction O(N^2)
         self._assign_leader_radii()
         self._rec = _Recorder(s, n)
 
@@ -418,7 +422,7 @@ class World:
 
     # ------------------------------------------------------------------ agents
 
-    def _add_agent(self, a: Agent) -> None:
+    def _add_agent(self, a: Agent, refresh: bool = True) -> None:
         c = self.col[a.id]
         body = pymunk.Body(_MASS, math.inf)
         body.position = (a.position[0], a.position[1])
@@ -438,7 +442,8 @@ class World:
         self.gamma[c] = _wrap(np.array([a.heading]))[0]
         self.u[c] = 0.0
         self.present[c] = True
-        self._refresh_rows()
+        if refresh:
+            self._refresh_rows()
 
     def _enter(self, index: int, a: Agent) -> None:
         for c in np.flatnonzero(self.present):
@@ -610,10 +615,16 @@ class _Recorder:
             p = p[np.isfinite(p[:, 0])]
             if len(p) < 2:
                 continue
-            d = np.hypot(*(p[:, None, :] - p[None, :, :]).transpose(2, 0, 1))
-            d[np.diag_indices(len(p))] = np.inf
-            if d.min() < best:
-                best, when = float(d.min()), float(self.t[i])
+            if len(p) <= _DENSE_PAIRS_MAX:
+                d = np.hypot(*(p[:, None, :] - p[None, :, :]).transpose(2, 0, 1))
+                d[np.diag_indices(len(p))] = np.inf
+                m = float(d.min())
+            else:  # the nearest pair from a k-d tree: N^2 distances would be N^2 memory
+                _, near = cKDTree(p).query(p, k=2)
+                gaps = np.hypot(*(p[near[:, 1]] - p).T)
+                m = float(gaps.min())
+            if m < best:
+                best, when = m, float(self.t[i])
         return best, when
 
 

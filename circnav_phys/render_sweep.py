@@ -1,0 +1,123 @@
+"""Figures of a sweep: the basin plot (success rate against each varied level, with 95 %
+Wilson intervals, inside and outside the admissible set) and a heatmap of the first two
+level axes. matplotlib is imported lazily with the Agg backend."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from .sweep import LoadedSweep
+
+__all__ = ["basin_figure", "heatmap_figure", "save_sweep_figures"]
+
+
+def _plt() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def basin_figure(sweep: LoadedSweep, rows: Sequence[Mapping[str, Any]]) -> Figure:
+    """One panel per level axis: success rate against the level, marginal over the other
+    axes, for all runs and split by whether the start was inside the admissible set."""
+    from .sweep_report import rate
+
+    plt = _plt()
+    axes = sweep.axes
+    fig, panels = plt.subplots(1, max(1, len(axes)), figsize=(4.6 * max(1, len(axes)), 3.8),
+                               squeeze=False)
+    for ax, axis in zip(panels[0], axes, strict=False):
+        col = f"param:{axis.name}"
+        numeric = all(isinstance(v, int | float) and not isinstance(v, bool)
+                      for v in axis.values)
+        xs = list(axis.values) if numeric else list(range(len(axis.values)))
+        series = (("all runs", None, "k", "o"), ("inside admissible set", True, "tab:green", "s"),
+                  ("outside", False, "tab:red", "^"))
+        for n, (label, adm, color, marker) in enumerate(series):
+            px, py, lo, hi = [], [], [], []
+            for x, v in zip(xs, axis.values, strict=True):
+                sel = [r for r in rows if r.get(col) == v
+                       and (adm is None or r.get("admissible") is adm)]
+                stats = rate(sel)
+                if stats["n"] == 0:
+                    continue
+                px.append(x)
+                py.append(stats["rate"])
+                lo.append(stats["rate"] - stats["ci95"][0])
+                hi.append(stats["ci95"][1] - stats["rate"])
+            if not px:
+                continue
+            shift = (n - 1) * 0.012 * (max(xs) - min(xs) if len(xs) > 1 else 1.0)
+            ax.errorbar([x + shift for x in px], py, yerr=[lo, hi], color=color, marker=marker,
+                        capsize=3, lw=1.2 if adm is None else 0.8,
+                        ls="-" if adm is None else "--", label=label)
+        if not numeric:
+            ax.set_xticks(xs, [str(v) for v in axis.values])
+        ax.set_xlabel(axis.name)
+        ax.set_ylim(-0.03, 1.03)
+        ax.grid(alpha=0.3)
+    panels[0][0].set_ylabel("P(converged_safe), 95 % Wilson CI")
+    panels[0][0].legend(fontsize=8, loc="lower left")
+    fig.suptitle(f"{Path(sweep.source).name}: {len(rows)} samples", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def heatmap_figure(sweep: LoadedSweep, rows: Sequence[Mapping[str, Any]]) -> Figure:
+    """Success rate over the first two level axes (marginal over any others)."""
+    import numpy as np
+
+    from .sweep_report import rate
+
+    plt = _plt()
+    a, b = sweep.axes[0], sweep.axes[1]
+    grid = np.full((len(a.values), len(b.values)), np.nan)
+    counts = np.zeros_like(grid, dtype=int)
+    for i, va in enumerate(a.values):
+        for j, vb in enumerate(b.values):
+            stats = rate([r for r in rows if r.get(f"param:{a.name}") == va
+                          and r.get(f"param:{b.name}") == vb])
+            counts[i, j] = stats["n"]
+            if stats["n"]:
+                grid[i, j] = stats["rate"]
+    fig, ax = plt.subplots(figsize=(1.0 + 0.8 * len(b.values), 1.2 + 0.6 * len(a.values)))
+    im = ax.imshow(grid, origin="lower", vmin=0.0, vmax=1.0, cmap="RdYlGn", aspect="auto")
+    for i in range(len(a.values)):
+        for j in range(len(b.values)):
+            text = "-" if not counts[i, j] else f"{grid[i, j]:.2f}\nn={counts[i, j]}"
+            ax.text(j, i, text, ha="center", va="center", fontsize=7)
+    ax.set_xticks(range(len(b.values)), [str(v) for v in b.values])
+    ax.set_yticks(range(len(a.values)), [str(v) for v in a.values])
+    ax.set_xlabel(b.name)
+    ax.set_ylabel(a.name)
+    fig.colorbar(im, ax=ax, label="P(converged_safe)")
+    others = ", ".join(x.name for x in sweep.axes[2:])
+    ax.set_title("success rate" + (f" (pooled over {others})" if others else ""), fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def save_sweep_figures(sweep: LoadedSweep, rows: Sequence[Mapping[str, Any]],
+                       out: Path) -> list[Path]:
+    """``basin.png`` when something varies by level; ``heatmap.png`` for two or more."""
+    plt = _plt()
+    written = []
+    if sweep.axes:
+        fig = basin_figure(sweep, rows)
+        fig.savefig(out / "basin.png", dpi=120)
+        plt.close(fig)
+        written.append(out / "basin.png")
+    if len(sweep.axes) >= 2:
+        fig = heatmap_figure(sweep, rows)
+        fig.savefig(out / "heatmap.png", dpi=120)
+        plt.close(fig)
+        written.append(out / "heatmap.png")
+    return written

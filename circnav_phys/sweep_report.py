@@ -1,0 +1,164 @@
+"""A sweep's outputs: the table (Parquet, CSV without pyarrow), ``sweep_summary.json``
+with success rates and Wilson intervals, and the figures (drawn by
+:mod:`circnav_phys.render_sweep`)."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from .results import _atomic_write
+
+if TYPE_CHECKING:
+    from .sweep import LoadedSweep
+
+__all__ = ["columns", "rate", "summarize", "write_outputs", "write_table"]
+
+TABLE_PARQUET = "samples.parquet"
+TABLE_CSV = "samples.csv"
+SUMMARY_FILE = "sweep_summary.json"
+
+
+def columns(rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """Column order: index, outcome, parameters, then the rest alphabetically."""
+    names = sorted({k for r in rows for k in r})
+    params = [n for n in names if n.startswith("param:")]
+    first = [n for n in ("index", "outcome", "message") if n in names]
+    return first + params + [n for n in names if n not in first and n not in params]
+
+
+def write_table(rows: Sequence[Mapping[str, Any]], out: Path) -> Path:
+    """One row per sample, by index: Parquet if pyarrow is installed, else CSV."""
+    cols = columns(rows)
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(cols)
+        for r in rows:
+            w.writerow(["" if r.get(c) is None else (repr(r[c]) if isinstance(r[c], float)
+                                                     else r[c]) for c in cols])
+        (out / TABLE_PARQUET).unlink(missing_ok=True)
+        _atomic_write(out / TABLE_CSV, buf.getvalue().encode())
+        return out / TABLE_CSV
+    data = {c: [_cell(r.get(c)) for r in rows] for c in cols}
+    table = pa.table({c: pa.array(v) if _uniform(v) else pa.array([None if x is None else
+                                                                   str(x) for x in v])
+                      for c, v in data.items()})
+    sink = io.BytesIO()
+    pq.write_table(table, sink)
+    _atomic_write(out / TABLE_PARQUET, sink.getvalue())
+    return out / TABLE_PARQUET
+
+
+def _cell(v: Any) -> Any:
+    return v
+
+
+def _uniform(values: Sequence[Any]) -> bool:
+    """One Arrow type fits every non-null value (ints and floats mix as floats)."""
+    kinds = {bool if isinstance(v, bool) else (float if isinstance(v, int | float) else type(v))
+             for v in values if v is not None}
+    return len(kinds) <= 1
+
+
+def rate(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """Success (converged_safe) among the rows that ran, with a 95 % Wilson interval."""
+    from .sweep import RUN_OUTCOMES, wilson
+
+    ran = [r for r in rows if r["outcome"] in RUN_OUTCOMES]
+    k = sum(r["outcome"] == "converged_safe" for r in ran)
+    lo, hi = wilson(k, len(ran))
+    return {"n": len(ran), "converged_safe": k, "rate": _num(k / len(ran) if ran else math.nan),
+            "ci95": [_num(lo), _num(hi)], "not_run": len(rows) - len(ran)}
+
+
+def _num(v: float) -> float | None:
+    return v if math.isfinite(v) else None
+
+
+def _split(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    return {"all": rate(rows),
+            "inside_admissible": rate([r for r in rows if r.get("admissible") is True]),
+            "outside_admissible": rate([r for r in rows if r.get("admissible") is False])}
+
+
+def summarize(sweep: LoadedSweep, rows: Sequence[Mapping[str, Any]], *, complete: bool,
+              execution: Mapping[str, Any], files: Mapping[str, str]) -> dict[str, Any]:
+    """The content of ``sweep_summary.json``."""
+    from .sweep import OUTCOMES
+
+    counts = {o: sum(r["outcome"] == o for r in rows) for o in OUTCOMES}
+    by_level: dict[str, list[dict[str, Any]]] = {}
+    for axis in sweep.axes:
+        col = f"param:{axis.name}"
+        by_level[axis.name] = [{"value": v, **_split([r for r in rows if r.get(col) == v])}
+                               for v in axis.values]
+    cells = []
+    if 2 <= len(sweep.axes):
+        a, b = sweep.axes[0], sweep.axes[1]
+        for va in a.values:
+            for vb in b.values:
+                sel = [r for r in rows if r.get(f"param:{a.name}") == va
+                       and r.get(f"param:{b.name}") == vb]
+                cells.append({a.name: va, b.name: vb, **rate(sel)})
+    first_monitors: dict[str, int] = {}
+    for r in rows:
+        if r.get("first_monitor"):
+            first_monitors[r["first_monitor"]] = first_monitors.get(r["first_monitor"], 0) + 1
+    spec = sweep.spec
+    return {
+        "sweep": {"file": sweep.source, "sha256": sweep.digest, "base": str(sweep.base_path),
+                  "samples": spec.samples, "seed": spec.seed, "n_cells": sweep.n_cells,
+                  "set": spec.set, "stop_on_contact": spec.stop_on_contact},
+        "complete": complete,
+        "finished": len(rows),
+        "outcomes": counts,
+        "success": _split(rows),
+        "thresholds": {
+            "contact": "any contact episode: centres closer than 2 R_s at any time (exact"
+                       " over each straight step)",
+            "diverged": "the run stopped on a non-finite command or position",
+            "converged_safe": "no contact, ran to the end, and at the end every agent's"
+                              f" |radius error| <= {spec.classify.radius_tolerance} m and"
+                              " every follower's |u_i - u_leader| <="
+                              f" {spec.classify.turn_rate_tolerance} rad/s",
+            "not_converged": "no contact, ran to the end, outside those tolerances",
+            "invalid": "the perturbed sample is not a valid scenario (e.g. overlapping"
+                       " disks); not a run",
+            "error": "the sample raised, or stopped for another reason; not a run",
+            "rates": "converged_safe / runs (invalid and error excluded), 95 % Wilson"
+                     " score intervals",
+            "admissible": "circnav check at t = 0: every counted condition of the theorems"
+                          " holds (docs/conditions.md)",
+        },
+        "by_level": by_level,
+        "heatmap": cells,
+        "first_monitor": first_monitors,
+        "execution": dict(execution),
+        "wall_time_total": sum(r.get("wall_time") or 0.0 for r in rows),
+        "files": dict(files),
+    }
+
+
+def write_outputs(sweep: LoadedSweep, out: Path, rows: Sequence[Mapping[str, Any]], *,
+                  complete: bool, figures: bool, execution: Mapping[str, Any]) -> list[Path]:
+    """Table, figures, then ``sweep_summary.json`` (last: it names the others)."""
+    written = [write_table(rows, out)]
+    if figures and rows:
+        from .render_sweep import save_sweep_figures
+
+        written += save_sweep_figures(sweep, rows, out)
+    files = {p.stem: p.name for p in written}
+    summary = summarize(sweep, rows, complete=complete, execution=execution, files=files)
+    _atomic_write(out / SUMMARY_FILE, (json.dumps(summary, indent=2, default=str) + "\n")
+                  .encode())
+    written.append(out / SUMMARY_FILE)
+    return written
