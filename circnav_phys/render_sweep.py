@@ -51,8 +51,8 @@ def basin_figure(sweep: LoadedSweep, rows: Sequence[Mapping[str, Any]]) -> Figur
                     continue
                 px.append(x)
                 py.append(stats["rate"])
-                lo.append(stats["rate"] - stats["ci95"][0])
-                hi.append(stats["ci95"][1] - stats["rate"])
+                lo.append(max(0.0, stats["rate"] - stats["ci95"][0]))  # rounding at 0, 1
+                hi.append(max(0.0, stats["ci95"][1] - stats["rate"]))
             if not px:
                 continue
             shift = (n - 1) * 0.012 * (max(xs) - min(xs) if len(xs) > 1 else 1.0)

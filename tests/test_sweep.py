@@ -130,6 +130,10 @@ def test_wilson_interval() -> None:
     lo, hi = wilson(5, 10)
     assert (lo, hi) == pytest.approx((0.2366, 0.7634), abs=1e-4)
     assert all(math.isnan(v) for v in wilson(0, 0))
+    for n in range(1, 40):  # the point estimate is inside its interval, exactly at 0 and 1
+        for k in (0, n):
+            lo, hi = wilson(k, n)
+            assert lo <= k / n <= hi
 
 
 # ------------------------------------------------------------------ the sweep file
