@@ -110,6 +110,7 @@ class World:
         self.turn_limit_binds: dict[int, int] = {}
 
         self.space = pymunk.Space()  # threads = 1: deterministic
+        self._io = _BodyIO(self.space)
         self.space.on_collision(AGENT_COLLISION_TYPE, AGENT_COLLISION_TYPE,
                                 begin=self._on_begin, separate=self._on_separate)
         self.bodies: dict[int, pymunk.Body] = {}
@@ -400,20 +401,20 @@ class World:
         np.multiply(self._row_speed, np.cos(g), out=vel[:, 0])
         np.multiply(self._row_speed, np.sin(g), out=vel[:, 1])
         if self._record_mode:
-            _set_bodies(self.space, batch.BodyFields.VELOCITY, vel)
+            self._io.set(batch.BodyFields.VELOCITY, vel)
         else:
-            current = _get_bodies(self.space, batch.BodyFields.VELOCITY).reshape(-1, 2)
+            current = self._io.get(batch.BodyFields.VELOCITY).reshape(-1, 2)
             force = _MASS * (vel - current) / self.dt
             mag = np.hypot(force[:, 0], force[:, 1])
             cap = self.scenario.physics.max_force
             scale = np.where(mag > cap, cap / np.maximum(mag, 1e-300), 1.0)
-            _set_bodies(self.space, batch.BodyFields.FORCE, force * scale[:, None])
+            self._io.set(batch.BodyFields.FORCE, force * scale[:, None])
         present = self.present
         self.gamma[present] = _wrap(self.gamma[present] + u[present] * self.dt)
         self.u = u
 
     def _read_positions(self) -> None:
-        rows = _get_bodies(self.space, batch.BodyFields.POSITION).reshape(-1, 2)
+        rows = self._io.get(batch.BodyFields.POSITION).reshape(-1, 2)
         self.pos[self._row_col] = rows
         if not np.all(np.isfinite(rows)):
             bad = int(self.ids[self._row_col[np.flatnonzero(~np.isfinite(rows).all(1))[0]]])
@@ -473,7 +474,7 @@ class World:
 
     def _refresh_rows(self) -> None:
         """Map pymunk's native body order to our columns (it changes on add/remove)."""
-        ids = _get_bodies_int(self.space)
+        ids = self._io.ids()
         by_body = {b.id: self.col[aid] for aid, b in self.bodies.items()}
         self._row_col = np.array([by_body[int(i)] for i in ids], dtype=np.intp)
         self._row_speed = self.speed[self._row_col]
@@ -670,22 +671,33 @@ def simulate(
 # ---------------------------------------------------------------------- pymunk batch
 
 
-def _get_bodies(space: pymunk.Space, fields: batch.BodyFields) -> FloatArray:
-    buf = batch.Buffer()
-    batch.get_space_bodies(space, fields, buf)
-    return np.frombuffer(buf.float_buf(), dtype=np.float64).copy()
+class _BodyIO:
+    """Batch reads and writes of every body, through buffers reused for the whole run.
 
+    pymunk 7.4's ``batch.Buffer`` allocates C arrays that are never freed: a new Buffer
+    per call grows the process by about 0.2 KB per call (300 MB over a 600,000-step
+    run). One Buffer per direction, cleared before each read, keeps memory flat.
+    """
 
-def _get_bodies_int(space: pymunk.Space) -> list[int]:
-    buf = batch.Buffer()
-    batch.get_space_bodies(space, batch.BodyFields.BODY_ID, buf)
-    return np.frombuffer(buf.int_buf(), dtype=np.uintp).tolist()
+    def __init__(self, space: pymunk.Space) -> None:
+        self._space = space
+        self._read = batch.Buffer()
+        self._write = batch.Buffer()
 
+    def get(self, fields: batch.BodyFields) -> FloatArray:
+        self._read.clear()
+        batch.get_space_bodies(self._space, fields, self._read)
+        return np.frombuffer(self._read.float_buf(), dtype=np.float64).copy()
 
-def _set_bodies(space: pymunk.Space, fields: batch.BodyFields, values: FloatArray) -> None:
-    buf = batch.Buffer()
-    buf.set_float_buf(np.ascontiguousarray(values, dtype=np.float64).ravel().tobytes())
-    batch.set_space_bodies(space, fields, buf)
+    def ids(self) -> list[int]:
+        self._read.clear()
+        batch.get_space_bodies(self._space, batch.BodyFields.BODY_ID, self._read)
+        return np.frombuffer(self._read.int_buf(), dtype=np.uintp).tolist()
+
+    def set(self, fields: batch.BodyFields, values: FloatArray) -> None:
+        data = np.ascontiguousarray(values, dtype=np.float64).ravel()
+        self._write.set_float_buf(data)
+        batch.set_space_bodies(self._space, fields, self._write)
 
 
 def _wrap(a: FloatArray) -> FloatArray:

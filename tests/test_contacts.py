@@ -102,3 +102,20 @@ def test_segment_min_distance_is_exact_mid_segment():
     np.testing.assert_allclose(dist, [1.0, 5.0])
     np.testing.assert_allclose(s, [0.5, 0.0])
 
+
+
+def test_the_world_reuses_its_pymunk_batch_buffers(monkeypatch):
+    """pymunk 7.4's batch.Buffer never frees its C arrays, so a Buffer per step leaks
+    about 0.2 KB a call (300 MB in a 600,000-step run). The world must reuse its own."""
+    import pymunk.batch
+
+    made = []
+    real = pymunk.batch.Buffer
+
+    def counting():
+        made.append(1)
+        return real()
+
+    monkeypatch.setattr(pymunk.batch, "Buffer", counting)
+    simulate(build(duration=0.5))  # 500 steps
+    assert len(made) <= 4
