@@ -3,15 +3,29 @@
 from __future__ import annotations
 
 import json
+import os
 import signal
 import subprocess
 import sys
 import time
 from importlib import resources
+from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
+
+
+def _wait_for_cpu(pid: int, seconds: float, timeout: float = 120.0) -> None:
+    """Wait until process ``pid`` has used ``seconds`` of CPU (Linux /proc)."""
+    tick = os.sysconf("SC_CLK_TCK")
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        if (int(fields[11]) + int(fields[12])) / tick >= seconds:
+            return
+        time.sleep(0.1)
+    raise AssertionError("the run never got going")
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
@@ -24,7 +38,7 @@ def test_a_signal_mid_run_leaves_valid_results_marked_aborted(tmp_path, sig):
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "circnav_phys", "run", str(scenario),
                              "--out", str(out), "--quiet", "--no-figures"])
-    time.sleep(4.0)  # imports, then some simulated time
+    _wait_for_cpu(proc.pid, seconds=3.0)  # past the imports, into the run, however loaded
     proc.send_signal(sig)
     assert proc.wait(timeout=120) == 3
     summary = json.loads((out / "summary.json").read_text())
