@@ -18,19 +18,24 @@ Every key and default is documented in ``docs/scenario.md``.
 
 from __future__ import annotations
 
-import difflib
 import hashlib
 import math
-import re
-import types
-import typing
 from collections.abc import Mapping, Sequence
 from fractions import Fraction
 from pathlib import Path
-from typing import Annotated, Any, Literal, NamedTuple
+from typing import Annotated, Any, Literal
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from .validation import (
+    InputError,
+    Issue,
+    issues_from_pydantic,
+    read_yaml,
+    read_yaml_file,
+    short,
+    suggest,
+)
 
 __all__ = [
     "MAX_AGENTS",
@@ -232,103 +237,19 @@ class Scenario(_Model):
         return type(base).model_validate({**base.model_dump(), **agent.gains})
 
 
-class Issue(NamedTuple):
-    """One problem found in a scenario file."""
-
-    path: str
-    """Where it is, as a YAML path (``agents[1].speed``); empty for the whole file."""
-    message: str
-    """What is wrong, in words a scenario author can act on."""
-
-
-class ScenarioError(ValueError):
-    """A scenario file that cannot be run, with every problem found."""
-
-    def __init__(self, issues: Sequence[Issue], source: str = "<scenario>") -> None:
-        self.issues = list(issues)
-        self.source = source
-        lines = [f"{source}: {len(self.issues)} problem(s)"]
-        lines += [f"  {i.path or '<file>'}: {i.message}" for i in self.issues]
-        super().__init__("\n".join(lines))
-
-
-# --------------------------------------------------------------------------- loading
-
-
-class _StrictLoader(yaml.SafeLoader):
-    """Safe YAML loader that refuses duplicate keys instead of keeping the last."""
-
-    def construct_object(self, node: yaml.Node, deep: bool = False) -> Any:
-        # PyYAML's constructors for explicit tags fail with bare IndexError, KeyError... on
-        # values such as `!!float ""` or `!!bool x`: make those errors with a position.
-        try:
-            return super().construct_object(node, deep)
-        except (ValueError, LookupError, AttributeError, TypeError):
-            tag = str(node.tag).replace("tag:yaml.org,2002:", "!!")
-            value = _short(node.value) if isinstance(node, yaml.ScalarNode) else node.id
-            raise yaml.constructor.ConstructorError(
-                None, None, f"cannot read {value} as {tag}", node.start_mark
-            ) from None
-
-
-def _construct_mapping(loader: _StrictLoader, node: yaml.MappingNode) -> dict[Any, Any]:
-    loader.flatten_mapping(node)
-    mapping: dict[Any, Any] = {}
-    for key_node, value_node in node.value:
-        key = loader.construct_object(key_node, deep=True)
-        if not isinstance(key, str):
-            # every key of a scenario is a name; `1:`, `null:` or `on:` is a slip (quote it)
-            shown = f" {_short(key)}" if isinstance(key, int | float | bool | None) else ""
-            raise yaml.constructor.ConstructorError(
-                None, None, f"mapping keys must be strings, got {type(key).__name__}{shown}",
-                key_node.start_mark,
-            )
-        if key in mapping:
-            mark = key_node.start_mark
-            raise yaml.constructor.ConstructorError(
-                None, None, f"duplicate key {key!r}", mark
-            )
-        mapping[key] = loader.construct_object(value_node, deep=True)
-    return mapping
-
-
-_StrictLoader.add_constructor(
-    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping  # type: ignore[arg-type]
-)
-# YAML 1.1 (PyYAML) reads `1e-3` and `1.0e3` as strings: it wants a dot and a signed
-# exponent. Scenario authors write `dt: 1e-3`, so read YAML 1.2 floats as numbers too.
-_StrictLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
-    list("-+0123456789."),
-)
+class ScenarioError(InputError):
+    """A scenario file that cannot be run, with every problem found (``.issues``)."""
 
 
 def load_scenario(path: str | Path) -> Scenario:
     """Read, parse and validate a scenario file; raise :class:`ScenarioError`."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError([Issue("", f"cannot read file: {exc}")], str(p)) from None
-    return parse_scenario(text, source=str(p))
+    return scenario_from_mapping(read_yaml_file(p, ScenarioError), source=str(p))
 
 
 def parse_scenario(text: str, source: str = "<scenario>") -> Scenario:
     """Parse YAML text and validate it as a scenario."""
-    try:
-        data = yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
-        what = exc.problem or exc.context or "invalid YAML"
-        raise ScenarioError([Issue("", f"invalid YAML: {where}{what}")], source) from None
-    except RecursionError:
-        raise ScenarioError([Issue("", "invalid YAML: document nested too deeply")],
-                            source) from None
-    except (yaml.YAMLError, ValueError) as exc:
-        raise ScenarioError([Issue("", f"invalid YAML: {exc}")], source) from None
-    return scenario_from_mapping(data, source=source)
+    return scenario_from_mapping(read_yaml(text, source, ScenarioError), source=source)
 
 
 def scenario_from_mapping(data: object, source: str = "<scenario>") -> Scenario:
@@ -340,151 +261,13 @@ def scenario_from_mapping(data: object, source: str = "<scenario>") -> Scenario:
     try:
         scenario = Scenario.model_validate(fields)
     except ValidationError as exc:
-        raise ScenarioError(_issues_from_pydantic(exc, fields), source) from None
+        raise ScenarioError(issues_from_pydantic(exc, fields, Scenario), source) from None
     except RecursionError:
         raise ScenarioError([Issue("", "document nested too deeply")], source) from None
     issues = _semantic_issues(scenario)
     if issues:
         raise ScenarioError(issues, source)
     return scenario
-
-
-# ------------------------------------------------------------------ error messages
-
-
-def _format_path(loc: Sequence[int | str]) -> str:
-    out = ""
-    for part in loc:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        else:
-            out += f".{part}" if out else str(part)
-    return out
-
-
-def _unwrap_models(annotation: Any) -> list[type[BaseModel]]:
-    """Pydantic model classes reachable through Optional / list / Annotated."""
-    origin = typing.get_origin(annotation)
-    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-        return [annotation]
-    if origin is Annotated:
-        return _unwrap_models(typing.get_args(annotation)[0])
-    if origin in (list, typing.Union, types.UnionType):
-        found: list[type[BaseModel]] = []
-        for arg in typing.get_args(annotation):
-            found += _unwrap_models(arg)
-        return found
-    return []
-
-
-def _allowed_keys(loc: Sequence[int | str]) -> list[str]:
-    """Field names of the model found by walking ``loc`` from :class:`Scenario`."""
-    models: list[type[BaseModel]] = [Scenario]
-    for part in loc:
-        if isinstance(part, int):
-            continue
-        nxt: list[type[BaseModel]] = []
-        for model in models:
-            field = model.model_fields.get(part)
-            if field is not None:
-                nxt += _unwrap_models(field.annotation)
-        models = nxt
-    return sorted({name for model in models for name in model.model_fields})
-
-
-def _suggest(word: str, choices: Sequence[str]) -> str:
-    close = difflib.get_close_matches(word, choices, n=1, cutoff=0.6)
-    return f"; did you mean '{close[0]}'?" if close else ""
-
-
-_MESSAGES = {
-    "greater_than": "must be > {gt}",
-    "greater_than_equal": "must be >= {ge}",
-    "less_than": "must be < {lt}",
-    "less_than_equal": "must be <= {le}",
-    "finite_number": "must be a finite number (not NaN or infinity)",
-    "missing": "is required",
-    "float_type": "must be a number",
-    "int_type": "must be an integer",
-    "string_type": "must be a string",
-    "list_type": "must be a list",
-    "bool_type": "must be true or false",
-    "too_short": "must have at least {min_length} item(s)",
-    "too_long": "must have at most {max_length} item(s)",
-    "model_type": "must be a mapping of keys",
-    "dict_type": "must be a mapping of keys",
-}
-
-
-def _short(value: object, limit: int = 60) -> str:
-    """``repr`` of a scalar, cut to ``limit`` characters; containers by type only.
-
-    An alias bomb can make a value with billions of elements: never repr a container.
-    """
-    if not isinstance(value, str | int | float | bool | None):
-        return type(value).__name__
-    text = repr(value) if not isinstance(value, int) or abs(value) < 10**limit else "<huge int>"
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
-def _issues_from_pydantic(exc: ValidationError, data: object = None) -> list[Issue]:
-    """Issues at YAML paths; ``data`` is the validated input, to tell keys from tags."""
-    issues: list[Issue] = []
-    seen: set[tuple[str, str]] = set()
-    for err in exc.errors():
-        loc = _yaml_loc(data, err["loc"])
-        kind = err["type"]
-        if kind == "extra_forbidden":
-            key = str(loc[-1])
-            allowed = _allowed_keys(loc[:-1])
-            msg = f"unknown key{_suggest(key, allowed)}"
-            if allowed:
-                msg += f" (allowed: {', '.join(allowed)})"
-        elif kind == "literal_error":
-            expected = (err.get("ctx") or {}).get("expected", "")
-            msg = f"must be one of {expected}, got {_short(err.get('input'))}"
-        elif kind in _MESSAGES:
-            msg = _MESSAGES[kind].format(**(err.get("ctx") or {}))
-            if kind == "float_type" and type(err.get("input")) is int:
-                msg += " of magnitude below 1.8e308"  # an int too large for a float
-            elif kind.endswith("_type") and kind != "model_type":
-                msg += f", got {type(err.get('input')).__name__}"
-        else:
-            msg = err["msg"]
-        path = _format_path(loc)
-        if (path, msg) not in seen:  # union branches repeat the same complaint
-            seen.add((path, msg))
-            issues.append(Issue(path, msg))
-    return issues
-
-
-def _yaml_loc(data: object, loc: Sequence[int | str]) -> list[int | str]:
-    """The parts of a pydantic location that are YAML keys or indices.
-
-    pydantic tags union branches ("Agent", "float", "none"...) in the location. A part
-    is such a tag only if it looks like one and is not a key of the document there, so
-    a user's key named ``str`` is still reported where it is.
-    """
-    kept: list[int | str] = []
-    node = data
-    for part in loc:
-        if isinstance(node, Mapping) and part in node:
-            node = node[part]
-        elif isinstance(node, list) and isinstance(part, int) and -len(node) <= part < len(node):
-            node = node[part]
-        elif isinstance(part, str) and _is_branch_tag(part):
-            continue
-        else:
-            node = None  # a missing key: nothing below it
-        kept.append(part)
-    return kept
-
-
-def _is_branch_tag(part: str) -> bool:
-    return part in {"Agent", "float", "int", "none", "str", "list[float]", "constrained-int",
-                    "constrained-float", "function-after[...]"} or part.startswith(
-        ("function-", "constrained-", "list[", "dict[", "nullable[")
-    )
 
 
 # ------------------------------------------------------------------ semantic checks
@@ -521,8 +304,8 @@ def _agent_issues(s: Scenario, path: str, a: Agent, laws: Mapping[str, Any]) -> 
     issues: list[Issue] = []
     spec = laws.get(a.law)
     if spec is None:
-        issues.append(Issue(f"{path}.law", f"unknown law {_short(a.law)}"
-                            f"{_suggest(a.law, list(laws))}"
+        issues.append(Issue(f"{path}.law", f"unknown law {short(a.law)}"
+                            f"{suggest(a.law, list(laws))}"
                             f" (known: {', '.join(sorted(laws))})"))
     else:
         if a.role not in spec.roles:
@@ -535,14 +318,14 @@ def _agent_issues(s: Scenario, path: str, a: Agent, laws: Mapping[str, Any]) -> 
     try:
         gains_model.model_validate(merged)
     except ValidationError as exc:
-        for issue in _issues_from_pydantic(exc, merged):
+        for issue in issues_from_pydantic(exc, merged, Scenario):
             sub = issue.path
             msg = issue.message
             if not sub:
                 continue
             if msg.startswith("unknown key"):
                 allowed = sorted(gains_model.model_fields)
-                msg = (f"unknown {a.role} gain{_suggest(sub, allowed)}"
+                msg = (f"unknown {a.role} gain{suggest(sub, allowed)}"
                        f" (allowed: {', '.join(allowed)})")
             issues.append(Issue(f"{path}.gains.{sub}", msg))
     if a.role == "follower" and (a.radius is not None or a.direction != "ccw"):

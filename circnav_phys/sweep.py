@@ -51,18 +51,17 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from .scenario import (
+from .scenario import Scenario, ScenarioError, load_scenario, scenario_from_mapping
+from .validation import (
+    InputError,
     Issue,
-    ScenarioError,
-    _allowed_keys,
-    _issues_from_pydantic,
-    _StrictLoader,
-    _suggest,
-    load_scenario,
-    scenario_from_mapping,
+    allowed_keys,
+    format_path,
+    issues_from_pydantic,
+    read_yaml_file,
+    suggest,
 )
 
 __all__ = [
@@ -163,14 +162,8 @@ class Sweep(_Model):
     """End a sample's run at its first contact (its outcome is known; saves time)."""
 
 
-class SweepError(ValueError):
+class SweepError(InputError):
     """A sweep file or output directory that cannot be used, with every problem."""
-
-    def __init__(self, issues: Sequence[Issue], source: str) -> None:
-        self.issues = list(issues)
-        lines = [f"{source}: {len(self.issues)} problem(s)"]
-        lines += [f"  {i.path or '<file>'}: {i.message}" for i in self.issues]
-        super().__init__("\n".join(lines))
 
 
 @dataclass(frozen=True)
@@ -230,7 +223,7 @@ def _path_problem(base: Mapping[str, Any], parts: Sequence[int | str]) -> str | 
     node: Any = base
     loc: list[int | str] = []
     for part in parts:
-        where = _fmt(loc) or "the scenario"
+        where = format_path(loc) or "the scenario"
         if isinstance(part, int):
             if not isinstance(node, list):
                 return f"{where} is not a list"
@@ -240,53 +233,32 @@ def _path_problem(base: Mapping[str, Any], parts: Sequence[int | str]) -> str | 
         elif loc and loc[-1] == "gains":  # per-agent gain overrides: any name
             node = node.get(part) if isinstance(node, Mapping) else None
         else:
-            allowed = _allowed_keys(loc)
+            allowed = allowed_keys(Scenario, loc)
             if part not in allowed:
-                return (f"unknown key '{part}' in {where}{_suggest(part, allowed)}"
+                return (f"unknown key '{part}' in {where}{suggest(part, allowed)}"
                         + (f" (allowed: {', '.join(allowed)})" if allowed else ""))
             node = node.get(part) if isinstance(node, Mapping) else None
         loc.append(part)
     return None
 
 
-def _fmt(parts: Sequence[int | str]) -> str:
-    out = ""
-    for p in parts:
-        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else p)
-    return out
-
-
-def _read_yaml(path: Path, source: str) -> Any:
-    try:
-        text = path.read_text(encoding="utf-8")
-        return yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader subclass
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SweepError([Issue("", f"cannot read file: {exc}")], source) from None
-    except yaml.YAMLError as exc:
-        raise SweepError([Issue("", f"invalid YAML: {exc}")], source) from None
-
-
 def load_sweep(path: str | Path) -> LoadedSweep:
     """Read and validate a sweep file and its base scenario; raise :class:`SweepError`."""
     p = Path(path)
     source = str(p)
-    data = _read_yaml(p, source)
+    data = read_yaml_file(p, SweepError)
     if not isinstance(data, Mapping):
         raise SweepError([Issue("", "must be a mapping of keys")], source)
     try:
         spec = Sweep.model_validate(dict(data))
     except ValidationError as exc:
-        issues = _issues_from_pydantic(exc, dict(data))
-        raise SweepError([i if not i.message.startswith("unknown key") else
-                          Issue(i.path, f"unknown key{_suggest(i.path, list(Sweep.model_fields))}"
-                                f" (allowed: {', '.join(Sweep.model_fields)})") for i in issues],
-                         source) from None
+        raise SweepError(issues_from_pydantic(exc, dict(data), Sweep), source) from None
     base_path = (p.parent / spec.base).resolve()
     try:
         load_scenario(base_path)
     except ScenarioError as exc:
         raise SweepError([Issue("base", f"{spec.base}: {exc}")], source) from None
-    base = _read_yaml(base_path, str(base_path))
+    base = read_yaml_file(base_path, SweepError)
     issues: list[Issue] = []
     values: dict[str, Values] = {}
     perturbations: dict[str, Perturbation] = {}
@@ -307,13 +279,13 @@ def load_sweep(path: str | Path) -> LoadedSweep:
             problem = "not a dotted path" if parts is None else _path_problem(base, parts)
             if problem:
                 single = parts is not None and len(parts) == 1
-                hint = _suggest(key, PERTURBATIONS) if single and "did you" not in problem else ""
+                hint = suggest(key, PERTURBATIONS) if single and "did you" not in problem else ""
                 issues.append(Issue(f"vary.{key}", problem + hint))
                 continue
         try:
             parsed = model.model_validate(entry)
         except ValidationError as exc:
-            for i in _issues_from_pydantic(exc, entry):
+            for i in issues_from_pydantic(exc, entry, model):
                 issues.append(Issue(f"vary.{key}" + (f".{i.path}" if i.path else ""), i.message))
             continue
         if isinstance(parsed, Perturbation):

@@ -40,6 +40,7 @@ from circnav_phys.scenario import (
     ScenarioError,
     parse_scenario,
 )
+from circnav_phys.validation import StrictLoader
 from tests.conftest import HEAD_ON
 
 DEFAULT = yaml.safe_load(
@@ -96,7 +97,7 @@ def _resolves(node: object, rest: str, first: bool = True) -> bool:
 
 def _document(text: str) -> object:
     """The document as the loader reads it (same duplicate-key and string-key rules)."""
-    return yaml.load(text, Loader=scenario_module._StrictLoader)  # noqa: S506
+    return yaml.load(text, Loader=StrictLoader)  # noqa: S506
 
 
 def check_property(text: str) -> Scenario | ScenarioError:

@@ -1,0 +1,270 @@
+"""Reading input files and turning every problem into an :class:`Issue` at a YAML path.
+
+Shared by the scenario and sweep loaders: a YAML loader that refuses duplicate and
+non-string keys and reports syntax errors with line and column, and the translation of
+pydantic's errors into messages that name the path (``agents[1].speed: must be > 0``),
+with a "did you mean" for misspelt keys.
+"""
+
+from __future__ import annotations
+
+import difflib
+import re
+import types
+import typing
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Annotated, Any, NamedTuple
+
+import yaml
+from pydantic import BaseModel, ValidationError
+
+__all__ = [
+    "InputError",
+    "Issue",
+    "StrictLoader",
+    "allowed_keys",
+    "format_path",
+    "issues_from_pydantic",
+    "read_yaml",
+    "read_yaml_file",
+    "short",
+    "suggest",
+]
+
+
+class Issue(NamedTuple):
+    """One problem found in a scenario file."""
+
+    path: str
+    """Where it is, as a YAML path (``agents[1].speed``); empty for the whole file."""
+    message: str
+    """What is wrong, in words a scenario author can act on."""
+
+
+class InputError(ValueError):
+    """An input file (scenario or sweep) that cannot be used, with every problem found."""
+
+    def __init__(self, issues: Sequence[Issue], source: str = "<input>") -> None:
+        self.issues = list(issues)
+        self.source = source
+        lines = [f"{source}: {len(self.issues)} problem(s)"]
+        lines += [f"  {i.path or '<file>'}: {i.message}" for i in self.issues]
+        super().__init__("\n".join(lines))
+
+
+# --------------------------------------------------------------------------- loading
+
+
+class StrictLoader(yaml.SafeLoader):
+    """Safe YAML loader that refuses duplicate keys instead of keeping the last."""
+
+    def construct_object(self, node: yaml.Node, deep: bool = False) -> Any:
+        # PyYAML's constructors for explicit tags fail with bare IndexError, KeyError... on
+        # values such as `!!float ""` or `!!bool x`: make those errors with a position.
+        try:
+            return super().construct_object(node, deep)
+        except (ValueError, LookupError, AttributeError, TypeError):
+            tag = str(node.tag).replace("tag:yaml.org,2002:", "!!")
+            value = short(node.value) if isinstance(node, yaml.ScalarNode) else node.id
+            raise yaml.constructor.ConstructorError(
+                None, None, f"cannot read {value} as {tag}", node.start_mark
+            ) from None
+
+
+def _construct_mapping(loader: StrictLoader, node: yaml.MappingNode) -> dict[Any, Any]:
+    loader.flatten_mapping(node)
+    mapping: dict[Any, Any] = {}
+    for key_node, value_node in node.value:
+        key = loader.construct_object(key_node, deep=True)
+        if not isinstance(key, str):
+            # every key of a scenario is a name; `1:`, `null:` or `on:` is a slip (quote it)
+            shown = f" {short(key)}" if isinstance(key, int | float | bool | None) else ""
+            raise yaml.constructor.ConstructorError(
+                None, None, f"mapping keys must be strings, got {type(key).__name__}{shown}",
+                key_node.start_mark,
+            )
+        if key in mapping:
+            mark = key_node.start_mark
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {key!r}", mark
+            )
+        mapping[key] = loader.construct_object(value_node, deep=True)
+    return mapping
+
+
+StrictLoader.add_constructor(
+    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping  # type: ignore[arg-type]
+)
+# YAML 1.1 (PyYAML) reads `1e-3` and `1.0e3` as strings: it wants a dot and a signed
+# exponent. Scenario authors write `dt: 1e-3`, so read YAML 1.2 floats as numbers too.
+StrictLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
+
+
+def read_yaml(text: str, source: str, error: type[InputError] = InputError) -> object:
+    """Parse YAML ``text``; any problem raises ``error`` with line and column."""
+    try:
+        return yaml.load(text, Loader=StrictLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
+        what = exc.problem or exc.context or "invalid YAML"
+        raise error([Issue("", f"invalid YAML: {where}{what}")], source) from None
+    except RecursionError:
+        raise error([Issue("", "invalid YAML: document nested too deeply")], source) from None
+    except (yaml.YAMLError, ValueError) as exc:
+        raise error([Issue("", f"invalid YAML: {exc}")], source) from None
+
+
+def read_yaml_file(path: Path, error: type[InputError] = InputError) -> object:
+    """Read and parse the YAML file ``path``; problems raise ``error``."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise error([Issue("", f"cannot read file: {exc}")], str(path)) from None
+    return read_yaml(text, str(path), error)
+
+
+# ------------------------------------------------------------------ error messages
+
+
+def format_path(loc: Sequence[int | str]) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += f".{part}" if out else str(part)
+    return out
+
+
+def _unwrap_models(annotation: Any) -> list[type[BaseModel]]:
+    """Pydantic model classes reachable through Optional / list / Annotated."""
+    origin = typing.get_origin(annotation)
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return [annotation]
+    if origin is Annotated:
+        return _unwrap_models(typing.get_args(annotation)[0])
+    if origin in (list, typing.Union, types.UnionType):
+        found: list[type[BaseModel]] = []
+        for arg in typing.get_args(annotation):
+            found += _unwrap_models(arg)
+        return found
+    return []
+
+
+def allowed_keys(root: type[BaseModel], loc: Sequence[int | str]) -> list[str]:
+    """Field names of the model found by walking ``loc`` from the model ``root``."""
+    models: list[type[BaseModel]] = [root]
+    for part in loc:
+        if isinstance(part, int):
+            continue
+        nxt: list[type[BaseModel]] = []
+        for model in models:
+            field = model.model_fields.get(part)
+            if field is not None:
+                nxt += _unwrap_models(field.annotation)
+        models = nxt
+    return sorted({name for model in models for name in model.model_fields})
+
+
+def suggest(word: str, choices: Sequence[str]) -> str:
+    close = difflib.get_close_matches(word, choices, n=1, cutoff=0.6)
+    return f"; did you mean '{close[0]}'?" if close else ""
+
+
+_MESSAGES = {
+    "greater_than": "must be > {gt}",
+    "greater_than_equal": "must be >= {ge}",
+    "less_than": "must be < {lt}",
+    "less_than_equal": "must be <= {le}",
+    "finite_number": "must be a finite number (not NaN or infinity)",
+    "missing": "is required",
+    "float_type": "must be a number",
+    "int_type": "must be an integer",
+    "string_type": "must be a string",
+    "list_type": "must be a list",
+    "bool_type": "must be true or false",
+    "too_short": "must have at least {min_length} item(s)",
+    "too_long": "must have at most {max_length} item(s)",
+    "model_type": "must be a mapping of keys",
+    "dict_type": "must be a mapping of keys",
+}
+
+
+def short(value: object, limit: int = 60) -> str:
+    """``repr`` of a scalar, cut to ``limit`` characters; containers by type only.
+
+    An alias bomb can make a value with billions of elements: never repr a container.
+    """
+    if not isinstance(value, str | int | float | bool | None):
+        return type(value).__name__
+    text = repr(value) if not isinstance(value, int) or abs(value) < 10**limit else "<huge int>"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def issues_from_pydantic(
+    exc: ValidationError, data: object, root: type[BaseModel]
+) -> list[Issue]:
+    """Issues at YAML paths. ``data`` is the validated input, to tell keys from pydantic's
+    union tags; ``root`` is the model it was validated as, for "did you mean"."""
+    issues: list[Issue] = []
+    seen: set[tuple[str, str]] = set()
+    for err in exc.errors():
+        loc = _yaml_loc(data, err["loc"])
+        kind = err["type"]
+        if kind == "extra_forbidden":
+            key = str(loc[-1])
+            allowed = allowed_keys(root, loc[:-1])
+            msg = f"unknown key{suggest(key, allowed)}"
+            if allowed:
+                msg += f" (allowed: {', '.join(allowed)})"
+        elif kind == "literal_error":
+            expected = (err.get("ctx") or {}).get("expected", "")
+            msg = f"must be one of {expected}, got {short(err.get('input'))}"
+        elif kind in _MESSAGES:
+            msg = _MESSAGES[kind].format(**(err.get("ctx") or {}))
+            if kind == "float_type" and type(err.get("input")) is int:
+                msg += " of magnitude below 1.8e308"  # an int too large for a float
+            elif kind.endswith("_type") and kind != "model_type":
+                msg += f", got {type(err.get('input')).__name__}"
+        else:
+            msg = err["msg"]
+        path = format_path(loc)
+        if (path, msg) not in seen:  # union branches repeat the same complaint
+            seen.add((path, msg))
+            issues.append(Issue(path, msg))
+    return issues
+
+
+def _yaml_loc(data: object, loc: Sequence[int | str]) -> list[int | str]:
+    """The parts of a pydantic location that are YAML keys or indices.
+
+    pydantic tags union branches ("Agent", "float", "none"...) in the location. A part
+    is such a tag only if it looks like one and is not a key of the document there, so
+    a user's key named ``str`` is still reported where it is.
+    """
+    kept: list[int | str] = []
+    node = data
+    for part in loc:
+        if isinstance(node, Mapping) and part in node:
+            node = node[part]
+        elif isinstance(node, list) and isinstance(part, int) and -len(node) <= part < len(node):
+            node = node[part]
+        elif isinstance(part, str) and _is_branch_tag(part):
+            continue
+        else:
+            node = None  # a missing key: nothing below it
+        kept.append(part)
+    return kept
+
+
+def _is_branch_tag(part: str) -> bool:
+    return part in {"Agent", "float", "int", "none", "str", "list[float]", "constrained-int",
+                    "constrained-float", "function-after[...]"} or part.startswith(
+        ("function-", "constrained-", "list[", "dict[", "nullable[")
+    )
