@@ -26,6 +26,10 @@ so each step is a straight segment, which the swept contact check uses exactly.
   another; it is stopped and slides along it. The heading stays the law's (the
   unicycle's commanded heading); the position is what the physics allowed.
 
+Monitors live in :mod:`circnav_phys.monitors`, the recorded arrays in
+:mod:`circnav_phys.recorder`, sensing in :mod:`circnav_phys.sensor`, the graph rules in
+:mod:`circnav_phys.topology` and the contact log in :mod:`circnav_phys.contacts`.
+
 pymunk's solver is single-threaded here (the threaded solver is not deterministic), so
 the same scenario gives the same bytes.
 """
@@ -41,12 +45,14 @@ import numpy as np
 import numpy.typing as npt
 import pymunk
 import pymunk.batch as batch
-from scipy.spatial import cKDTree
 
 from . import follower, leader
+from .angles import wrap_array
 from .contacts import ContactLog
+from .monitors import MonitorLog
+from .recorder import Recorder
 from .registry import LAWS, Command, LawParams, Neighbour, SelfState
-from .results import MonitorEvent, RunResult, Switch
+from .results import RunResult, Switch
 from .scenario import Agent, FollowerGains, Scenario
 from .sensor import RateEstimator, Reading, Scanner
 from .topology import Graph, build_graph, choose_out, nearest
@@ -59,8 +65,6 @@ ProgressFn = Callable[[float], None]
 #: Collision type shared by every agent shape; the agent-agent handler is registered once.
 AGENT_COLLISION_TYPE = 1
 _MASS = 1.0
-#: Up to this many agents the recorded-frame minimum distance is a dense matrix.
-_DENSE_PAIRS_MAX = 256
 
 
 class _Stop(Exception):
@@ -119,8 +123,7 @@ class World:
         self._row_speed = np.zeros(0)
         self._record_mode = s.physics.contact == "record"
         self.contacts = ContactLog(s.safety_radius)
-        self.monitors: list[MonitorEvent] = []
-        self._active_monitor: set[tuple[int, str]] = set()
+        self.monitors = MonitorLog()
         self.switches: list[Switch] = []
         self.graph = Graph({}, (), {}, {})
         # The one random generator (sensor noise), passed down; no global RNG.
@@ -140,7 +143,7 @@ class World:
             self._add_agent(a, refresh=False)
         self._refresh_rows()  # once: per agent it would make construction O(N^2)
         self._assign_leader_radii()
-        self._rec = _Recorder(s, n)
+        self._rec = Recorder(s, n)
 
     # ------------------------------------------------------------------ the loop
 
@@ -372,28 +375,11 @@ class World:
         if not math.isfinite(cmd.u):
             self._monitor(aid, "nonfinite", cmd.u, True, f"agent {aid}: command u = {cmd.u}")
             raise _Stop("diverged", f"non-finite command u = {cmd.u} for agent {aid} at"
-                        f" t = {self.t:.6g} s ({self._first_cause(aid)})")
-
-    def _first_cause(self, aid: int) -> str:
-        for m in self.monitors:
-            if m.agent == aid and m.kind != "nonfinite":
-                return f"first monitor event for it: {m.kind} at t = {m.t:.6g} s"
-        return "no earlier monitor event for it"
+                        f" t = {self.t:.6g} s ({self.monitors.first_cause(aid)})")
 
     def _monitor(self, aid: int, kind: str, value: float, on: bool,
                  detail: str | Callable[[], str]) -> None:
-        """Log ``kind`` for ``aid`` when it turns on (once per episode).
-
-        ``detail`` may be a callable, formatted only when the event is logged: the
-        monitors are evaluated for every agent on every step and are almost always off.
-        """
-        key = (aid, kind)
-        if on and key not in self._active_monitor:
-            self._active_monitor.add(key)
-            text = detail if isinstance(detail, str) else detail()
-            self.monitors.append(MonitorEvent(self.t, aid, kind, float(value), text))
-        elif not on:
-            self._active_monitor.discard(key)
+        self.monitors.update(self.t, aid, kind, value, on, detail)
 
     def _actuate(self, u: FloatArray) -> None:
         g = self.gamma[self._row_col]
@@ -410,7 +396,7 @@ class World:
             scale = np.where(mag > cap, cap / np.maximum(mag, 1e-300), 1.0)
             self._io.set(batch.BodyFields.FORCE, force * scale[:, None])
         present = self.present
-        self.gamma[present] = _wrap(self.gamma[present] + u[present] * self.dt)
+        self.gamma[present] = wrap_array(self.gamma[present] + u[present] * self.dt)
         self.u = u
 
     def _read_positions(self) -> None:
@@ -440,7 +426,7 @@ class World:
         self.bodies[a.id] = body
         self._shape_owner[shape] = a.id
         self.pos[c] = a.position
-        self.gamma[c] = _wrap(np.array([a.heading]))[0]
+        self.gamma[c] = wrap_array(np.array([a.heading]))[0]
         self.u[c] = 0.0
         self.present[c] = True
         if refresh:
@@ -548,85 +534,12 @@ class World:
             gamma=rec.gamma[:n].copy(), u=rec.u[:n].copy(), ids=self.ids.copy(),
             roles=self.roles, out_neighbour=rec.out[:n].copy(), desired_radius=radii,
             sync_leader=lead, contacts=tuple(self.contacts.contacts()),
-            monitors=tuple(self.monitors), switches=tuple(self.switches),
+            monitors=tuple(self.monitors.events), switches=tuple(self.switches),
             min_distance=min_d, min_distance_time=min_t, duration_simulated=self.t,
             wall_time=wall_time, safety_radius=s.safety_radius,
             target=(s.target[0], s.target[1]), contact_mode=s.physics.contact,
             turn_limit_binds=dict(self.turn_limit_binds),
         )
-
-
-class _Recorder:
-    """Preallocated arrays, one row per recorded step (every ``recording.every``).
-
-    ``recording.keep: summary`` keeps two rows only: the frame at t = 0 and the latest
-    one (the final state, after :meth:`finish`), so memory is bounded whatever the
-    duration.
-    """
-
-    def __init__(self, s: Scenario, n_agents: int) -> None:
-        self.every = s.recording.every
-        self.summary = s.recording.keep == "summary"
-        rows = 2 if self.summary else s.n_steps // self.every + 2
-        self.t = np.full(rows, np.nan)
-        self.x = np.full((rows, n_agents), np.nan)
-        self.y = np.full((rows, n_agents), np.nan)
-        self.gamma = np.full((rows, n_agents), np.nan)
-        self.u = np.full((rows, n_agents), np.nan)
-        self.out = np.full((rows, n_agents), -1, dtype=np.int64)
-        self.n = 0
-        self._last_k = -1
-        self._u_filled = False  # summary: the previous row's command is already set
-
-    def record(self, w: World) -> None:
-        if w.k == self._last_k:
-            return
-        self._last_k = w.k
-        i = self.n
-        self.t[i] = w.t
-        self.x[i] = np.where(w.present, w.pos[:, 0], np.nan)
-        self.y[i] = np.where(w.present, w.pos[:, 1], np.nan)
-        self.gamma[i] = np.where(w.present, w.gamma, np.nan)
-        self.u[i] = np.where(w.present, w.u, np.nan)
-        for aid, j in w.graph.out.items():
-            self.out[i, w.col[aid]] = -1 if j is None else j
-        if i > 0 and not self._u_filled:
-            # u[k] is the command over [t_k, t_k+1): fill the previous row
-            self.u[i - 1] = np.where(np.isfinite(self.x[i - 1]), w.u, np.nan)
-        self._u_filled = False
-        self.n += 1
-
-    def maybe_record(self, w: World) -> None:
-        if self.summary:
-            if self.n == 1 and not self._u_filled:  # row 0's command, over [0, dt)
-                self.u[0] = np.where(np.isfinite(self.x[0]), w.u, np.nan)
-                self._u_filled = True
-            return
-        if w.k % self.every == 0:
-            self.record(w)
-
-    def finish(self, w: World) -> None:
-        """Record the final state; its u repeats the last applied command."""
-        self.record(w)
-
-    def sampled_min_distance(self) -> tuple[float, float]:
-        best, when = math.inf, math.nan
-        for i in range(self.n):
-            p = np.column_stack([self.x[i], self.y[i]])
-            p = p[np.isfinite(p[:, 0])]
-            if len(p) < 2:
-                continue
-            if len(p) <= _DENSE_PAIRS_MAX:
-                d = np.hypot(*(p[:, None, :] - p[None, :, :]).transpose(2, 0, 1))
-                d[np.diag_indices(len(p))] = np.inf
-                m = float(d.min())
-            else:  # the nearest pair from a k-d tree: N^2 distances would be N^2 memory
-                _, near = cKDTree(p).query(p, k=2)
-                gaps = np.hypot(*(p[near[:, 1]] - p).T)
-                m = float(gaps.min())
-            if m < best:
-                best, when = m, float(self.t[i])
-        return best, when
 
 
 def simulate(
@@ -698,9 +611,3 @@ class _BodyIO:
         data = np.ascontiguousarray(values, dtype=np.float64).ravel()
         self._write.set_float_buf(data)
         batch.set_space_bodies(self._space, fields, self._write)
-
-
-def _wrap(a: FloatArray) -> FloatArray:
-    w = np.fmod(a + math.pi, 2 * math.pi)
-    w = np.where(w <= 0.0, w + 2 * math.pi, w)
-    return w - math.pi
