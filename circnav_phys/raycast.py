@@ -88,7 +88,7 @@ _NO_HIT = -1
 class RayHits(NamedTuple):
     """First hits of a batch of rays against a set of disks."""
 
-    index: npt.NDArray[np.intp]
+    disk: npt.NDArray[np.intp]
     """Index of the first disk hit by each ray, ``-1`` where nothing is hit in range."""
     distance: npt.NDArray[np.float64]
     """Distance from the origin to the hit point (m), ``inf`` where nothing is hit."""
@@ -97,7 +97,7 @@ class RayHits(NamedTuple):
 class Sighting(NamedTuple):
     """What the sensor reports about one visible disk."""
 
-    index: int
+    disk: int
     """Index of the disk in the ``centres`` array given to :func:`sense_disks`."""
     alpha: float
     """Visible subtended angle (rad): the angle between the outermost visible edges."""
@@ -387,7 +387,7 @@ def sense_disks_batch(
 
     ``centres`` (N, M, 2) holds each observer's candidates, padded to a common M;
     ``valid`` (N, M) marks the real ones (default: all). Results equal N separate
-    :func:`sense_disks` calls, with ``Sighting.index`` indexing row ``i`` of
+    :func:`sense_disks` calls, with ``Sighting.disk`` indexing row ``i`` of
     ``centres``; the batch exists because per-call overhead dominates small scenes.
     """
     o = np.asarray(origins, dtype=np.float64)

@@ -136,12 +136,12 @@ def candidates(pos: FloatArray, reach: FloatArray, observers: IntArray) -> tuple
     lists: list[list[int]] = [[] for _ in range(b)]
     if finite.any():
         hits = tree.query_ball_point(pos[observers[finite]], reach[finite])
-        for row, h in zip(np.flatnonzero(finite), hits, strict=True):
+        for row, h in zip(np.flatnonzero(finite).tolist(), hits, strict=True):
             lists[row] = sorted(h)
     if (~finite).any():
         k = min(n, _UNLIMITED_K + 1)
         _, near = tree.query(pos[observers[~finite]], k=k)
-        for row, h in zip(np.flatnonzero(~finite), np.atleast_2d(near), strict=True):
+        for row, h in zip(np.flatnonzero(~finite).tolist(), np.atleast_2d(near), strict=True):
             lists[row] = sorted(int(x) for x in h)
     for row, i in enumerate(observers):
         if lists[row] and int(i) in lists[row]:
@@ -254,7 +254,7 @@ class Scanner:
         rng_inf = self.radius / np.sin(0.5 * alpha)
         out: list[dict[int, Reading]] = [{} for _ in observers]
         for n, (row, s) in enumerate(flat):
-            out[row][int(idx[row, s.index])] = Reading(
+            out[row][int(idx[row, s.disk])] = Reading(
                 float(rng_inf[n]), float(bearing[n]), float(alpha[n]), s.occluded, s.clipped)
         return out
 

@@ -44,7 +44,7 @@ import math
 import os
 import re
 import time
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
@@ -259,6 +259,7 @@ def load_sweep(path: str | Path) -> LoadedSweep:
     except ScenarioError as exc:
         raise SweepError([Issue("base", f"{spec.base}: {exc}")], source) from None
     base = read_yaml_file(base_path, SweepError)
+    assert isinstance(base, Mapping)  # load_scenario accepted it: a mapping
     issues: list[Issue] = []
     values: dict[str, Values] = {}
     perturbations: dict[str, Perturbation] = {}
@@ -361,10 +362,12 @@ def sample_job(sweep: LoadedSweep, index: int) -> dict[str, Any]:
         elif v.choice is not None:
             value = v.choice[int(rng.integers(len(v.choice)))]
         elif v.uniform is not None:
-            value = float(rng.uniform(*v.uniform))
+            lo, hi = v.uniform
+            value = float(rng.uniform(lo, hi))
         else:
             assert v.normal is not None
-            value = float(rng.normal(*v.normal))
+            mean, sd = v.normal
+            value = float(rng.normal(mean, sd))
         value = _plain(value)
         _set_path(data, sweep.paths[key], value)
         params[key] = value
@@ -493,7 +496,7 @@ def _run_local(jobs: Iterable[dict[str, Any]], workers: int,
     """A process pool; at most ``2 * workers`` samples are queued at once."""
     pool = ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint)
     pending: set[Future[dict[str, Any]]] = set()
-    it = iter(jobs)
+    it: Iterator[dict[str, Any]] = iter(jobs)
     try:
         for job in itertools.islice(it, 2 * workers):
             pending.add(pool.submit(run_sample, job))
@@ -501,9 +504,9 @@ def _run_local(jobs: Iterable[dict[str, Any]], workers: int,
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for f in done:
                 on_row(f.result())
-                job = next(it, None)
-                if job is not None:
-                    pending.add(pool.submit(run_sample, job))
+                following = next(it, None)
+                if following is not None:
+                    pending.add(pool.submit(run_sample, following))
     except BaseException:
         for f in pending:
             f.cancel()

@@ -36,6 +36,7 @@ the same scenario gives the same bytes.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Callable
@@ -226,8 +227,7 @@ class World:
         for aid in sensed:
             j = choice.unseen.get(aid)
             self._monitor(aid, "neighbour_unseen", math.nan, j is not None,
-                          lambda aid=aid, j=j: f"follower {aid}: its fixed out-neighbour {j}"
-                          " is not sensed (out of range or hidden); holding its turn rate")
+                          functools.partial(_unseen_text, aid, j))
         out: dict[int, int | None] = dict(choice.out)
         out.update({int(self.ids[c]): None for c in present if self.roles[c] == "leader"})
         readings = {i: sensed[i][j] for i, j in choice.out.items() if j is not None}
@@ -611,3 +611,8 @@ class _BodyIO:
         data = np.ascontiguousarray(values, dtype=np.float64).ravel()
         self._write.set_float_buf(data)
         batch.set_space_bodies(self._space, fields, self._write)
+
+
+def _unseen_text(aid: int, j: int | None) -> str:
+    return (f"follower {aid}: its fixed out-neighbour {j} is not sensed (out of range or"
+            " hidden); holding its turn rate")

@@ -68,7 +68,7 @@ def test_half_hidden_disk_reports_visible_interval_and_is_flagged() -> None:
     near_lo, near_hi = _tangents(near, origin)
     far_lo, far_hi = _tangents(far, origin)
     assert far_lo < near_hi < far_hi  # the near disk hides the lower part of the far one
-    sightings = {s.index: s for s in sense_disks(origin, [near, far], R_S, max_range=MAX_RANGE)}
+    sightings = {s.disk: s for s in sense_disks(origin, [near, far], R_S, max_range=MAX_RANGE)}
     assert not sightings[0].occluded
     seen = sightings[1]
     assert seen.occluded and not seen.clipped
@@ -88,7 +88,7 @@ def test_disk_seen_through_a_slit_between_two_nearer_disks() -> None:
     far_lo, far_hi = _tangents(far, origin)
     assert far_lo < slit_lo < slit_hi < far_hi  # both edges of the far disk are hidden
     sightings = {
-        s.index: s for s in sense_disks(origin, [left, right, far], R_S, max_range=MAX_RANGE)
+        s.disk: s for s in sense_disks(origin, [left, right, far], R_S, max_range=MAX_RANGE)
     }
     seen = sightings[2]
     assert seen.occluded
@@ -104,7 +104,7 @@ def test_wholly_hidden_disk_is_not_returned() -> None:
     hid_lo, hid_hi = _tangents(hidden, origin)
     assert near_lo < hid_lo and hid_hi < near_hi
     result = sense_disks(origin, [hidden, near], R_S, max_range=MAX_RANGE)
-    assert [s.index for s in result] == [1]
+    assert [s.disk for s in result] == [1]
 
 
 def test_range_clipping_is_flagged_and_matches_range_circle() -> None:
@@ -126,7 +126,7 @@ def test_disk_wholly_beyond_range_is_not_returned() -> None:
     origin = np.array([0.0, 0.0])
     centres = [_polar(4.6, 0.0), _polar(3.0, 2.0)]  # nearest point of the first at 4.1 m
     result = sense_disks(origin, centres, R_S, max_range=4.0)
-    assert [s.index for s in result] == [1]
+    assert [s.disk for s in result] == [1]
 
 
 def test_empty_and_overlapping_candidates() -> None:
@@ -144,7 +144,7 @@ def test_batch_equals_single_calls() -> None:
     for i in range(6):
         keep = np.flatnonzero(valid[i])
         single = sense_disks(origins[i], centres[i, keep], R_S, max_range=MAX_RANGE)
-        assert [keep[s.index] for s in single] == [s.index for s in batch[i]]
+        assert [keep[s.disk] for s in single] == [s.disk for s in batch[i]]
         for a, b in zip(single, batch[i], strict=True):
             assert a.alpha == pytest.approx(b.alpha, abs=1e-12)
             assert a.occluded == b.occluded and a.clipped == b.clipped
@@ -202,7 +202,7 @@ def test_numpy_rays_agree_with_pymunk(scene: str) -> None:
     skipped = _near_any_tangent(theta, origin, centres, max_range, eps=1e-9)
     assert skipped.sum() < 0.01 * theta.size
     n_hits = 0
-    for th, idx, dist, skip in zip(theta, ours.index, ours.distance, skipped, strict=True):
+    for th, idx, dist, skip in zip(theta, ours.disk, ours.distance, skipped, strict=True):
         info = cast_ray_pymunk(space, origin, float(th), max_range, own_filter)
         if skip:
             continue
@@ -234,8 +234,8 @@ def test_sensor_sees_what_pymunk_rays_see() -> None:
         for inside, outside in ((lo + 1e-6, lo - 1e-6), (hi - 1e-6, hi + 1e-6)):
             hit_in = cast_ray_pymunk(space, origin, inside, MAX_RANGE, no_filter)
             hit_out = cast_ray_pymunk(space, origin, outside, MAX_RANGE, no_filter)
-            assert hit_in is not None and hit_in.shape is shapes[s.index]
-            assert hit_out is None or hit_out.shape is not shapes[s.index]
+            assert hit_in is not None and hit_in.shape is shapes[s.disk]
+            assert hit_out is None or hit_out.shape is not shapes[s.disk]
 
 
 @pytest.mark.parametrize("seed", range(5))
@@ -258,16 +258,16 @@ def test_reported_edges_are_where_the_first_hit_changes(seed: int) -> None:
         lo = s.bearing - 0.5 * s.alpha
         hi = s.bearing + 0.5 * s.alpha
         probe = np.array([lo + 1e-6, hi - 1e-6, lo - 1e-6, hi + 1e-6])
-        hits = cast_rays(origin, probe, centres, R_S, MAX_RANGE).index
-        assert list(hits[:2]) == [s.index, s.index]
-        assert s.index not in hits[2:]
+        hits = cast_rays(origin, probe, centres, R_S, MAX_RANGE).disk
+        assert list(hits[:2]) == [s.disk, s.disk]
+        assert s.disk not in hits[2:]
         assert s.rays <= RAY_BUDGET
     # Every disk that a dense fan of rays sees over more than a sample spacing is found.
     fan = np.linspace(-math.pi, math.pi, 200_000, endpoint=False)
-    seen_by_fan = cast_rays(origin, fan, centres, R_S, MAX_RANGE).index
+    seen_by_fan = cast_rays(origin, fan, centres, R_S, MAX_RANGE).disk
     counts = np.bincount(seen_by_fan[seen_by_fan >= 0], minlength=len(centres))
     widths = counts * (2.0 * math.pi / fan.size)
-    reported = {s.index for s in sightings}
+    reported = {s.disk for s in sightings}
     for k in np.flatnonzero(widths > 0.05):
         assert k in reported
     assert reported <= set(np.flatnonzero(counts).tolist())
