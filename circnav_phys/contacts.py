@@ -18,6 +18,7 @@ test come from a k-d tree over the step's start positions, so the check is not O
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import NamedTuple
 
@@ -54,6 +55,16 @@ class Contact(NamedTuple):
     """Contact point (m) at the deepest moment: midway between the centres."""
     detectors: str
     """Which detectors saw it: 'pymunk+swept', 'swept' (mid-step only) or 'pymunk'."""
+
+
+@functools.lru_cache(maxsize=_BRUTE_FORCE_MAX + 1)
+def _all_pairs(n: int) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.intp]]:
+    """Every index pair (k < m) of ``n`` agents; cached, read-only (built every step
+    before, a fifth of the 4-agent step)."""
+    k, m = np.triu_indices(n, 1)
+    k.flags.writeable = False
+    m.flags.writeable = False
+    return k, m
 
 
 def segment_min_distance(
@@ -214,8 +225,7 @@ class ContactLog:
         """Index pairs that may come within 2 R_s during the step (all, when few)."""
         n = len(p0)
         if n <= _BRUTE_FORCE_MAX:
-            k, m = np.triu_indices(n, 1)
-            return k, m
+            return _all_pairs(n)
         step = np.hypot(*(p1 - p0).T)
         reach = self._limit + 2.0 * float(step.max())
         pairs = cKDTree(p0).query_pairs(reach, output_type="ndarray")
