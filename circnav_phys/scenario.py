@@ -93,6 +93,9 @@ class Sensor(_Model):
     period: NonNegFloat = 0.0
     #: bisection depth for locating each tangent ray (raycast only).
     refine_depth: Annotated[int, Field(ge=1, le=60)] = 24
+    #: coarse rays cast across each candidate disk's angular footprint before the edges
+    #: are bisected (raycast only); rays per visible neighbour = rays + 2 * refine_depth.
+    rays: Annotated[int, Field(ge=1, le=64)] = 7
     #: how a neighbour's heading and turn rate are known: read from the sensed body, or
     #: estimated from successive sensed headings (finite difference over one sample).
     neighbour_rate: Literal["body", "estimate"] = "body"

@@ -238,7 +238,7 @@ class Scanner:
             value = ranges[rows[0]]
             got = sense_disks_batch(pos[observers[rows]], pos[idx[rows]], self.radius,
                                     max_range=float(value), valid=valid[rows],
-                                    refine_depth=cfg.refine_depth)
+                                    refine_depth=cfg.refine_depth, samples=cfg.rays)
             for row, s in zip(rows, got, strict=True):
                 sightings[row] = s
         flat = [(row, s) for row, ss in enumerate(sightings) for s in ss]

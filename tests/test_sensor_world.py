@@ -261,3 +261,21 @@ def test_a_disk_entering_in_front_of_the_neighbour(topology):
     assert held.range == pytest.approx(R_S / math.sin(0.5 * (upper - lower)), rel=1e-6)
     reading = w.scanner.scan(w.pos[:3], np.array([0]), np.array([math.inf]))[0][1]
     assert reading.occluded and not reading.clipped
+
+
+def test_the_rays_setting_reaches_the_ray_caster(monkeypatch):
+    """sensor.rays is the coarse ray count handed to the ray caster."""
+    from circnav_phys import raycast, sensor
+    from circnav_phys.world import simulate
+
+    seen = []
+    real = raycast.sense_disks_batch
+
+    def spy(*args, **kwargs):
+        seen.append(kwargs["samples"])
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(sensor, "sense_disks_batch", spy)
+    simulate(scenario_from_mapping(_default(duration=0.005,
+                                            sensor={"model": "raycast", "rays": 11})))
+    assert seen and set(seen) == {11}
