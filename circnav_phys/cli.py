@@ -20,7 +20,7 @@ from pathlib import Path
 from types import FrameType
 
 from . import __version__
-from .results import write_results
+from .results import RunResult, write_results
 from .scenario import Scenario, ScenarioError, load_scenario, parse_scenario
 
 __all__ = ["main"]
@@ -166,11 +166,8 @@ def _ranges(scenario: Scenario) -> list[float]:
     return [a.sensor_range or default for a in scenario.all_agents]
 
 
-def _report(result: object, out: Path) -> None:
-    from .results import RunResult
-
-    assert isinstance(result, RunResult)
-    r = result
+def _report(r: RunResult, out: Path) -> None:
+    """A few lines on stderr: status, contacts, monitors, where the files are."""
     lines = [
         f"{r.scenario_name}: {r.status}{' (' + r.reason + ')' if r.reason else ''}",
         f"  simulated {r.duration_simulated:.4g} s in {r.wall_time:.3g} s of computation",
