@@ -20,7 +20,6 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -31,7 +30,7 @@ from circnav_phys.angles import wrap  # noqa: E402
 from circnav_phys.checks import check_scenario  # noqa: E402
 from circnav_phys.follower import A_star, derived_e2_bar, lyapunov  # noqa: E402
 from circnav_phys.render import save_figures  # noqa: E402
-from circnav_phys.results import RunResult  # noqa: E402
+from circnav_phys.results import RunResult, summary_dict  # noqa: E402
 from circnav_phys.scenario import Scenario, scenario_from_mapping  # noqa: E402
 
 PAPER = ROOT / "scenarios" / "paper"
@@ -92,19 +91,16 @@ def _g(v: float | None, digits: int = 3) -> str:
 
 
 def _measure(s: Scenario, r: RunResult, report: dict[str, Any]) -> dict[str, Any]:
-    last_u = {int(a): float(r.u[np.flatnonzero(np.isfinite(r.u[:, k]))[-1], k])
-              if np.isfinite(r.u[:, k]).any() else math.nan
-              for k, a in enumerate(r.ids)}
-    agents = []
-    for k, aid in enumerate(r.ids.tolist()):
-        x, y = r.x[-1, k], r.y[-1, k]
-        radius = math.hypot(x - r.target[0], y - r.target[1])
-        desired = r.desired_radius.get(aid, math.nan)
-        lead = r.sync_leader.get(aid)
-        sync = last_u[aid] - last_u[lead] if lead is not None else math.nan
-        agents.append({"id": aid, "role": r.roles[k], "desired": desired,
-                       "radius_error": radius - desired, "sync_leader": lead,
-                       "sync_error": sync, "present": bool(math.isfinite(x))})
+    summary = summary_dict(r, "reproduce")  # the run's own per-agent errors
+
+    def num(v: float | None) -> float:
+        return math.nan if v is None else v
+
+    agents = [{"id": int(aid), "role": a["role"], "desired": num(a["desired_radius"]),
+               "radius_error": num(a["final_radius_error"]), "sync_leader": a.get("sync_leader"),
+               "sync_error": num(a.get("turn_rate_sync_error")),
+               "present": a["present_at_end"]}
+              for aid, a in summary["agents"].items()]
     failed = [(ag["id"], c["name"], c["values"]) for ag in report["agents"]
               for c in ag["conditions"] if c["counted"] and c["holds"] is False]
     failed += [(None, p["name"], p["values"]) for p in report["leader_pairs"] if not p["holds"]]
