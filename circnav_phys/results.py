@@ -27,6 +27,7 @@ __all__ = [
     "MonitorEvent",
     "RunResult",
     "Switch",
+    "atomic_write",
     "summary_dict",
     "write_results",
 ]
@@ -179,7 +180,9 @@ def summary_dict(r: RunResult, version: str) -> dict[str, Any]:
     }
 
 
-def _atomic_write(path: Path, data: bytes) -> None:
+def atomic_write(path: Path, data: bytes) -> None:
+    """Write ``data`` to a temporary file beside ``path``, then rename it into place, so
+    an interrupted write never leaves a half file (shared by runs and sweeps)."""
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as fh:
@@ -218,6 +221,6 @@ def write_results(r: RunResult, out: Path, version: str) -> list[Path]:
     }
     written = []
     for name, data in files.items():  # summary last: its presence marks a finished write
-        _atomic_write(out / name, data)
+        atomic_write(out / name, data)
         written.append(out / name)
     return written

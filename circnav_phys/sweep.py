@@ -574,9 +574,9 @@ def prepare_out(sweep: LoadedSweep, out: Path) -> dict[int, dict[str, Any]]:
         raise SweepError([Issue("--out", f"{out} is not empty and holds no sweep")], str(out))
     out.mkdir(parents=True, exist_ok=True)
     if not manifest.is_file():
-        from .results import _atomic_write
+        from .results import atomic_write
 
-        _atomic_write(manifest, (json.dumps(_manifest(sweep), indent=2) + "\n").encode())
+        atomic_write(manifest, (json.dumps(_manifest(sweep), indent=2) + "\n").encode())
     return _read_rows(out / ROWS_FILE)
 
 

@@ -12,7 +12,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .results import _atomic_write
+from .results import atomic_write
 
 if TYPE_CHECKING:
     from .sweep import LoadedSweep
@@ -46,7 +46,7 @@ def write_table(rows: Sequence[Mapping[str, Any]], out: Path) -> Path:
             w.writerow(["" if r.get(c) is None else (repr(r[c]) if isinstance(r[c], float)
                                                      else r[c]) for c in cols])
         (out / TABLE_PARQUET).unlink(missing_ok=True)
-        _atomic_write(out / TABLE_CSV, buf.getvalue().encode())
+        atomic_write(out / TABLE_CSV, buf.getvalue().encode())
         return out / TABLE_CSV
     data = {c: [_cell(r.get(c)) for r in rows] for c in cols}
     table = pa.table({c: pa.array(v) if _uniform(v) else pa.array([None if x is None else
@@ -54,7 +54,7 @@ def write_table(rows: Sequence[Mapping[str, Any]], out: Path) -> Path:
                       for c, v in data.items()})
     sink = io.BytesIO()
     pq.write_table(table, sink)
-    _atomic_write(out / TABLE_PARQUET, sink.getvalue())
+    atomic_write(out / TABLE_PARQUET, sink.getvalue())
     return out / TABLE_PARQUET
 
 
@@ -158,7 +158,7 @@ def write_outputs(sweep: LoadedSweep, out: Path, rows: Sequence[Mapping[str, Any
         written += save_sweep_figures(sweep, rows, out)
     files = {p.stem: p.name for p in written}
     summary = summarize(sweep, rows, complete=complete, execution=execution, files=files)
-    _atomic_write(out / SUMMARY_FILE, (json.dumps(summary, indent=2, default=str) + "\n")
+    atomic_write(out / SUMMARY_FILE, (json.dumps(summary, indent=2, default=str) + "\n")
                   .encode())
     written.append(out / SUMMARY_FILE)
     return written
