@@ -122,6 +122,7 @@ def _record(path: Path, summary: Mapping[str, Any], scenario: Scenario) -> RunRe
                           if "turn_limit_binds" in e},
         dt=_float(summary["dt"]),
         target_path=arrays.get("target", np.zeros((0, 2))),
+        filter_active=arrays.get("filter_active", np.zeros(0)).astype(np.int64),
         obstacles=tuple(geometry(o) for o in scenario.obstacles),
         safety=summary.get("safety", {}),
     )

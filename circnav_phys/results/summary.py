@@ -184,6 +184,8 @@ def write_results(r: RunResult, out: Path, version: str, scenario: Scenario | No
                                   out_neighbour=r.out_neighbour)
     if len(r.target_path):
         arrays["target"] = r.target_path  # (T, 2): a moving target's positions
+    if len(r.filter_active):
+        arrays["filter_active"] = r.filter_active  # (T,): the filter's changes (issue 22)
     np.savez_compressed(buf, **arrays)
     files = {
         "trajectory.npz": buf.getvalue(),

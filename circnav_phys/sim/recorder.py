@@ -14,6 +14,7 @@ import numpy.typing as npt
 from scipy.spatial import cKDTree
 
 from ..scenario.model import Scenario
+from ._kernels import safety as ksafety
 
 __all__ = ["Recorder"]
 
@@ -32,9 +33,14 @@ class Recorder:
     ``recording.keep: summary`` keeps two rows only: the frame at t = 0 and the latest
     one (the final state, after the world's last frame), so memory is bounded whatever
     the duration.
+
+    ``filter_acc``: the safety filter's per-column counters when some agent is filtered
+    (issue 22); each row then keeps the agent-steps the filter had changed a command in
+    before it (``filter_before``; RunResult.filter_active is their differences).
     """
 
-    def __init__(self, s: Scenario, n_agents: int) -> None:
+    def __init__(self, s: Scenario, n_agents: int,
+                 filter_acc: npt.NDArray[np.float64] | None = None) -> None:
         self.every = s.recording.every
         self.summary = s.recording.keep == "summary"
         rows = 2 if self.summary else s.n_steps // self.every + 2
@@ -44,6 +50,8 @@ class Recorder:
         self.gamma = np.full((rows, n_agents), np.nan)
         self.u = np.full((rows, n_agents), np.nan)
         self.out = np.full((rows, n_agents), -1, dtype=np.int64)
+        self._filter_acc = filter_acc
+        self.filter_before = None if filter_acc is None else np.zeros(rows)
         self.n = 0
         self._last_k = -1
         self._u_filled = False  # summary: the previous row's command is already set
@@ -55,6 +63,8 @@ class Recorder:
             return None
         self._last_k = k
         i = self.n
+        if self.filter_before is not None and self._filter_acc is not None:
+            self.filter_before[i] = self._filter_acc[:, ksafety.A_ACTIVE].sum()
         fill = i > 0 and not self._u_filled
         self._u_filled = False
         self.n += 1

@@ -153,6 +153,12 @@ class RunResult:
     """The paper's formation radius per agent id (leaders' R_l, followers' v_i / |omega|
     of their path's leader), whatever the objective: where the paper's law takes a pair
     (the judgement's pair evidence). Empty: ``desired_radius``."""
+    filter_active: npt.NDArray[np.int64] = field(
+        default_factory=lambda: np.zeros(0, dtype=np.int64))
+    """Agent-steps in which the safety filter changed a command (issue 22), per recorded
+    row: over the steps from row i's time to row i+1's (the last row's: to the end of the
+    run), shape (T,); they add up to ``safety["active_steps"]``. Empty (0,) when no agent
+    had a filter."""
 
 
 class Verdict(NamedTuple):

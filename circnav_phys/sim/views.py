@@ -313,7 +313,17 @@ class WorldViews:
             turn_limit_binds=self.turn_limit_binds, dt=s.dt, tail=self.tail(final),
             target_path=self._target_path(rec.t[:n]), obstacles=self.obstacles,
             safety=self.safety_record(), objectives=objectives, formation_radius=radii,
+            filter_active=self._filter_active(n),
         )
+
+    def _filter_active(self, n: int) -> np.ndarray:
+        """RunResult.filter_active of the first ``n`` rows: each row's agent-steps with a
+        command the filter changed, up to the next row (the last: up to now)."""
+        before = self._rec.filter_before
+        if before is None:
+            return np.zeros(0, dtype=np.int64)
+        total = self._saf_acc[:, ksafety.A_ACTIVE].sum()
+        return np.diff(np.r_[before[:n], total]).astype(np.int64)
 
     def safety_record(self) -> dict[str, Any]:
         """What the safety filter did (summary.json ``safety``), empty without one.

@@ -119,7 +119,8 @@ class World(WorldArrays, WorldViews, WorldMembership, WorldInterventions, WorldC
         self.status = "completed"
         self.reason = ""
 
-        self._rec = Recorder(s, n)
+        filtered = bool(self._saf_cfg[:, 0].any())  # rows count the filter's changes
+        self._rec = Recorder(s, n, self._saf_acc if filtered else None)
         for a in s.agents:
             self._add_agent(a)
         self._assign_leader_radii()
