@@ -6,11 +6,12 @@ from __future__ import annotations
 
 import io
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
 
 from ..sim.records import RunResult, target_track
 from . import marks as mk
@@ -19,10 +20,19 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-__all__ = ["ffmpeg_available", "frame_figure", "write_animation"]
+__all__ = ["MAX_FRAMES", "ffmpeg_available", "frame_figure", "frame_rows", "view_limits",
+           "write_animation"]
+
+FloatArray = npt.NDArray[np.float64]
 
 #: 8.6 x 6.4 in at 100 dpi: 860 x 640 px, the plot square on the left, the key beside it.
 _SIZE, _DPI = (8.6, 6.4), 100
+#: Frame budget of an animation, whatever the run's length: memory stays bounded.
+MAX_FRAMES = 150
+#: The view follows the agents (:func:`view_limits`, *choices*): smoothed over this
+#: fraction of the frames either side, with this margin (of the span, plus 2 R_s), and at
+#: least this many R_s across.
+VIEW_WINDOW, VIEW_MARGIN, VIEW_MIN = 0.04, 0.08, 8.0
 
 
 def _frame_key(r: RunResult, trail_s: float) -> mk.Key:
@@ -31,14 +41,14 @@ def _frame_key(r: RunResult, trail_s: float) -> mk.Key:
     key.disk("R_s disk", color="0.5", alpha=0.35)
     key.line(f"trail (last {trail_s:.3g} s)", color="0.3", lw=0.8)
     if any(math.isfinite(v) for v in r.desired_radius.values()):
-        key.disk("desired radius about the target now (dotted)" if mk.moving_target(r)
-                 else "desired radius (dotted)", fill=False, ls=":", ec="0.3")
+        key.disk(mk.DESIRED_KEY, fill=False, ls=":", ec="0.3")
     if (r.out_neighbour >= 0).any():
         key.line("→ out-neighbour", color="black", lw=0.8)
     if mk.moving_target(r):
         key.line("target's path so far (dashed)", color="k", ls="--", lw=0.9)
         key.line("target at start", marker="*", mfc="none", mec="k", ms=8, ls="none")
-        key.line("target now", marker="*", color="k", ms=8, ls="none")
+        key.line("target now (the desired\ncircles' centre)", marker="*", color="k", ms=8,
+                 ls="none")
     else:
         key.line("target", marker="*", color="k", ms=8, ls="none")
     mk.obstacle_key(r, key)
@@ -47,27 +57,71 @@ def _frame_key(r: RunResult, trail_s: float) -> mk.Key:
                  ec=mk.CONTACT, lw=2.0)
     if mk.keyed(r):
         key.add("numbers: agent ids")
+    key.add("the view follows the agents")
     return key
 
 
-def _limits(r: RunResult) -> tuple[float, float]:
-    """One range for both axes: every position, the target and the desired circles."""
+def _extent(r: RunResult, i: int, trail: int) -> FloatArray | None:
+    """(x0, x1, y0, y1) m of what frame ``i`` must show: the present agents' disks,
+    their trails and the target now; None when no agent is present."""
+    rows = slice(max(0, i - trail), i + 1)
+    xs, ys = r.x[rows].ravel(), r.y[rows].ravel()
+    ok = np.isfinite(xs) & np.isfinite(ys)
+    if not ok.any():
+        return None
+    at = mk.target_at_row(r, i)
+    xs, ys = np.r_[xs[ok], at[0]], np.r_[ys[ok], at[1]]
+    s = r.safety_radius
+    return np.array([xs.min() - s, xs.max() + s, ys.min() - s, ys.max() + s])
+
+
+def view_limits(r: RunResult, frames: Sequence[int] | npt.NDArray[np.intp], trail: int
+                ) -> FloatArray:
+    """The view of each frame, (F, 3): centre x, centre y and half-span (m) of a square
+    that follows the agents (issue 26 item 14: with the whole run's extent fixed, early
+    contacts were tiny). Each frame gets the square about the union of the extents
+    (:func:`_extent`) of the frames within ``VIEW_WINDOW`` of it; the squares are
+    averaged over that window, so that the view moves and zooms smoothly. Every square
+    averaged holds the frame's own extent (its union window reaches the frame), so their
+    average does too: nothing present is outside the view. Then a margin of
+    ``VIEW_MARGIN`` of the half-span plus 2 R_s, and at least ``VIEW_MIN`` R_s across.
+    A frame with no agent shows the target's track and the obstacles."""
+    boxes = [_extent(r, int(i), trail) for i in frames]
+    fallback = _field(r)
+    raw = np.array([b if b is not None else fallback for b in boxes]).reshape(-1, 4)
+    n = len(raw)
+    w = max(1, round(VIEW_WINDOW * n))
+    union = np.array([np.r_[raw[max(0, f - w): f + w + 1, [0, 2]].min(axis=0),
+                            raw[max(0, f - w): f + w + 1, [1, 3]].max(axis=0)]
+                      for f in range(n)]).reshape(-1, 4)  # x0, y0, x1, y1
+    centre = (union[:, :2] + union[:, 2:]) / 2
+    half = (union[:, 2:] - union[:, :2]).max(axis=1) / 2
+    smooth = np.array([np.r_[centre[max(0, f - w): f + w + 1].mean(axis=0),
+                             half[max(0, f - w): f + w + 1].mean()]
+                       for f in range(n)]).reshape(-1, 3)
+    pad = VIEW_MARGIN * smooth[:, 2] + 2 * r.safety_radius
+    smooth[:, 2] = np.maximum(smooth[:, 2] + pad, VIEW_MIN * r.safety_radius / 2)
+    return smooth
+
+
+def _field(r: RunResult) -> FloatArray:
+    """(x0, x1, y0, y1) of the target's track and the obstacles."""
     tx, ty = target_track(r) if mk.moving_target(r) else ([r.target[0]], [r.target[1]])
     shapes = np.vstack([np.zeros((0, 2))] + [mk.obstacle_outline(g) for g in r.obstacles])
-    xs = np.r_[r.x[np.isfinite(r.x)], tx, shapes[:, 0]]
-    ys = np.r_[r.y[np.isfinite(r.y)], ty, shapes[:, 1]]
-    radii = [v for v in r.desired_radius.values() if math.isfinite(v)]
-    reach = max(radii, default=0.0)
-    lo = min(xs.min(), ys.min(), min(tx) - reach, min(ty) - reach)
-    hi = max(xs.max(), ys.max(), max(tx) + reach, max(ty) + reach)
-    pad = 2 * r.safety_radius
-    return lo - pad, hi + pad
+    xs, ys = np.r_[tx, shapes[:, 0]], np.r_[ty, shapes[:, 1]]
+    return np.array([xs.min(), xs.max(), ys.min(), ys.max()])
 
 
-def _draw(r: RunResult, ax: Axes, i: int, trail: int, lim: tuple[float, float]) -> None:
+def frame_rows(r: RunResult, budget: int = MAX_FRAMES) -> npt.NDArray[np.intp]:
+    """The recorded rows drawn: at most ``budget``, evenly spaced, first and last."""
+    return np.unique(np.linspace(0, len(r.t) - 1, max(1, min(budget, len(r.t)))).astype(int))
+
+
+def _draw(r: RunResult, ax: Axes, i: int, trail: int, view: FloatArray) -> None:
     ax.clear()
-    ax.set_xlim(*lim)
-    ax.set_ylim(*lim)
+    cx, cy, h = (float(v) for v in view)
+    ax.set_xlim(cx - h, cx + h)
+    ax.set_ylim(cy - h, cy + h)
     ax.set_aspect("equal")
     colours = mk.agent_colours(r)
     here = np.flatnonzero(np.isfinite(r.x[i]) & np.isfinite(r.y[i]))
@@ -121,8 +175,9 @@ def ffmpeg_available() -> bool:
     return bool(animation.writers.is_available("ffmpeg"))
 
 
-def _frame(r: RunResult) -> tuple[Figure, Callable[[int], None]]:
-    """A figure with the key beside the plot square, and a function drawing row i on it."""
+def _frame(r: RunResult, frames: npt.NDArray[np.intp]) -> tuple[Figure, Callable[[int], None]]:
+    """A figure with the key beside the plot square, and a function drawing the f-th of
+    ``frames`` (recorded rows) on it, in its view (:func:`view_limits`)."""
     if len(r.t) == 0:
         raise ValueError("the run recorded no states to animate")
     n = len(r.t)
@@ -131,14 +186,17 @@ def _frame(r: RunResult) -> tuple[Figure, Callable[[int], None]]:
     ax = fig.add_axes((0.09, 0.09, 0.58, 0.82))
     _frame_key(r, trail * float(r.t[-1] - r.t[0]) / max(1, n - 1)).on(
         fig, loc="center left", bbox_to_anchor=(0.70, 0.5), fontsize=8)
-    lim = _limits(r)
-    return fig, lambda i: _draw(r, ax, i, trail, lim)
+    views = view_limits(r, frames, trail)
+    return fig, lambda f: _draw(r, ax, int(frames[f]), trail, views[f])
 
 
-def frame_figure(r: RunResult, i: int) -> Figure:
-    """The animation's frame of recorded row ``i``, as a figure (the caller closes it)."""
-    fig, draw = _frame(r)
-    draw(i)
+def frame_figure(r: RunResult, i: int, budget: int = MAX_FRAMES) -> Figure:
+    """The animation's frame of recorded row ``i`` (in the view it has among the
+    ``budget`` frames of the animation, and row ``i``), as a figure (the caller closes
+    it)."""
+    frames = np.union1d(frame_rows(r, budget), [i]) if len(r.t) else np.zeros(0, np.intp)
+    fig, draw = _frame(r, frames)
+    draw(int(np.flatnonzero(frames == i)[0]))
     return fig
 
 
@@ -149,22 +207,23 @@ def write_animation(r: RunResult, path: Path, budget: int, fps: int,
     ``.mp4`` path, a movie through ffmpeg. ``progress(done, total)`` is called after
     each frame drawn."""
     plt = mk.pyplot()
-    fig, draw = _frame(r)
-    frames = np.unique(np.linspace(0, len(r.t) - 1, max(1, min(budget, len(r.t)))).astype(int))
+    if len(r.t) == 0:
+        raise ValueError("the run recorded no states to animate")
+    frames = frame_rows(r, budget)
+    fig, draw = _frame(r, frames)
     try:
         if path.suffix == ".mp4":
             from matplotlib import animation
 
-            anim = animation.FuncAnimation(fig, lambda f: draw(int(frames[f])),
-                                           frames=len(frames))
+            anim = animation.FuncAnimation(fig, draw, frames=len(frames))
             anim.save(path, writer="ffmpeg", fps=fps, progress_callback=progress)
             return
         from PIL import Image
 
         images: list[Any] = []
         canvas: Any = fig.canvas  # Agg: has buffer_rgba
-        for done, i in enumerate(frames, 1):
-            draw(int(i))
+        for done in range(1, len(frames) + 1):
+            draw(done - 1)
             canvas.draw()
             rgba = np.asarray(canvas.buffer_rgba())
             images.append(Image.fromarray(rgba[..., :3]).quantize(colors=256))

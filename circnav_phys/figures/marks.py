@@ -20,11 +20,12 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
 __all__ = [
-    "AGENT_COLOURS", "CONTACT", "DRAWABLE", "MARKED_KINDS", "MAX_AGENTS_KEYED",
-    "MAX_SAMPLES_DRAWN", "OBSTACLE_EDGE", "OBSTACLE_FACE", "ROLE_COLOURS", "Key",
-    "agent_colours", "agent_key", "clip_range", "column", "contact_agents", "desired_radii",
-    "disks", "draw_obstacles", "draw_target", "first_last", "include", "keyed",
-    "line_collection", "mark_entries_exits", "mark_events", "moving_target",
+    "AGENT_COLOURS", "CONTACT", "DESIRED_KEY", "DRAWABLE", "FILTER_ACTIVE", "MARKED_KINDS",
+    "MAX_AGENTS_KEYED", "MAX_SAMPLES_DRAWN", "NAME_GAP", "OBSTACLE_EDGE", "OBSTACLE_FACE",
+    "PAIR_COLOURS", "PAIR_STYLES", "ROLE_COLOURS", "Key", "agent_colours", "agent_key",
+    "clip_range", "column", "contact_agents", "desired_radii", "disks", "draw_obstacles",
+    "draw_target", "filter_spans", "first_last", "include", "keyed", "line_collection",
+    "mark_entries_exits", "mark_events", "mark_filter_active", "moving_target",
     "obstacle_key", "obstacle_outline", "pyplot", "rows_drawn", "sample_stride", "sampling_key",
     "target_at_row", "vlines",
 ]
@@ -48,6 +49,21 @@ AGENT_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2
                  "#7f7f7f", "#bcbd22", "#17becf", "#aec7e8", "#ffbb78", "#98df8a",
                  "#c5b0d5", "#c49c94", "#f7b6d2", "#c7c7c7", "#dbdb8d", "#9edae5")
 ROLE_COLOURS = {"leader": "#1f77b4", "follower": "#7f7f7f"}
+#: Pairs (panel (d)) have colours of their own, none an agent's (issue 26 item 14): dark
+#: hues chosen for the largest CIELAB distance from AGENT_COLOURS, black, the obstacles'
+#: grey and the contact red (*choice*), each with PAIR_STYLES in turn: 8 x 6 = 48 pairs.
+PAIR_COLOURS = ("#5b01a5", "#085424", "#a21d9a", "#8c6d31", "#25ab82", "#393b79",
+                "#6c1b4e", "#10746c")
+PAIR_STYLES: tuple[Any, ...] = ("-", "-.", (0, (4, 1, 1, 1, 1, 1)), "--", ":",
+                                (0, (6, 2)))
+#: The filter's activity strip at the top of the time panels (issue 22): the filter changed
+#: a command there. Not red, not an agent's or a pair's colour.
+FILTER_ACTIVE = "#f0c419"
+#: An obstacle's name is this many points above its bounding box: more than half a
+#: contact cross (8 pt, edge 2 pt) high.
+NAME_GAP = 8.0
+#: The one key entry of the desired circles (panel (a)) and radii (panel (b)).
+DESIRED_KEY = "desired radius (dotted)"
 #: Obstacles are grey, filled, below every agent mark (issue 15).
 OBSTACLE_FACE = "0.82"
 OBSTACLE_EDGE = "0.35"
@@ -146,6 +162,21 @@ class Key:
     def on(self, fig: Any, **kw: Any) -> Any:
         """The key as a figure legend (placed by ``kw``)."""
         return self._legend(fig, **kw)
+
+    def below(self, fig: Any, ncol: int = 5, **kw: Any) -> Any:
+        """The key as a figure legend below the panels, in as many columns (at most
+        ``ncol``) as fit the figure's width: a wide key was cut off at both edges
+        (issue 26 item 14). Columns are measured with the figure's renderer."""
+        renderer = fig.canvas.get_renderer()
+        room = 0.98 * fig.bbox.width
+        legend = None
+        for n in range(max(1, ncol), 0, -1):
+            if legend is not None:
+                legend.remove()
+            legend = self._legend(fig, **{"loc": "outside lower center", "ncol": n, **kw})
+            if legend.get_window_extent(renderer).width <= room:
+                break
+        return legend
 
 
 def agent_key(r: RunResult, key: Key, colours: Sequence[str]) -> None:
@@ -248,7 +279,46 @@ def mark_events(r: RunResult, ax: Axes, key: Key) -> None:
                     transform=ax.get_xaxis_transform(), clip_on=False)
         key.line(f"{words} ({len(hits)}; {whose})", marker=marker, color="0.3",
                  ms=6, ls="none")
+    mark_filter_active(r, ax, key)
     mark_entries_exits(r, ax, key)
+
+
+def filter_spans(r: RunResult) -> list[tuple[float, float]]:
+    """The time intervals (s) in which the safety filter changed some agent's command
+    (``r.filter_active``), each [start, end), contiguous rows merged; the last row's
+    interval ends at the end of the run."""
+    active = np.asarray(r.filter_active)
+    if not len(active) or len(active) != len(r.t):
+        return []
+    ends = np.r_[r.t[1:], max(float(r.duration_simulated), float(r.t[-1]))]
+    spans: list[tuple[float, float]] = []
+    for i in np.flatnonzero(active > 0).tolist():
+        a, b = float(r.t[i]), float(ends[i])
+        if spans and spans[-1][1] >= a:
+            spans[-1] = (spans[-1][0], max(b, spans[-1][1]))
+        else:
+            spans.append((a, b))
+    return spans
+
+
+def mark_filter_active(r: RunResult, ax: Axes, key: Key) -> None:
+    """A strip along the top of a panel over time where the safety filter changed a
+    command (issue 22), one artist below the lines; edged, so that a single step stays
+    visible."""
+    spans = filter_spans(r)
+    if not spans:
+        return
+    from matplotlib.collections import PolyCollection
+    from matplotlib.patches import Patch
+
+    y0, y1 = 0.965, 1.0
+    ax.add_collection(PolyCollection([[(a, y0), (b, y0), (b, y1), (a, y1)] for a, b in spans],
+                                     transform=ax.get_xaxis_transform(),
+                                     facecolors=FILTER_ACTIVE, edgecolors=FILTER_ACTIVE,
+                                     lw=0.6, alpha=0.8, zorder=1.5), autolim=False)
+    steps = int(np.asarray(r.filter_active).sum())
+    key.add(f"filter active: changed a command (top strip; {steps} agent-steps)",
+            Patch(facecolor=FILTER_ACTIVE, edgecolor=FILTER_ACTIVE))
 
 
 def mark_entries_exits(r: RunResult, ax: Axes, key: Key) -> None:
@@ -316,8 +386,8 @@ def draw_target(r: RunResult, ax: Axes, key: Key, upto: int | None = None) -> tu
     ax.plot(tx[end], ty[end], "k*", ms=9)
     key.line("target's path (dashed)", color="k", ls="--", lw=0.9)
     key.line("target at start", marker="*", mfc="none", mec="k", ms=8, ls="none")
-    key.line("target now" if upto is not None else "target at end", marker="*", color="k",
-             ms=8, ls="none")
+    key.line(("target now" if upto is not None else "target at end")
+             + " (the desired circles' centre)", marker="*", color="k", ms=8, ls="none")
     return float(tx[end]), float(ty[end])
 
 
@@ -362,12 +432,21 @@ def draw_obstacles(r: RunResult, ax: Axes, key: Key | None = None) -> None:
     include(ax, every[:, 0], every[:, 1])
     for g, o in zip(r.obstacles, outlines, strict=True):
         if g.name:
-            # just above the obstacle and below every other mark: a name over a contact
-            # point hid it
-            ax.annotate(g.name, tuple(o.mean(axis=0)), ha="center", va="center", fontsize=7,
+            # above the obstacle, clear of it, and below every other mark: a name on the
+            # obstacle hid its contacts (issue 26 item 14)
+            ax.annotate(g.name, _name_place(o), xytext=(0.0, NAME_GAP),
+                        textcoords="offset points", ha="center", va="bottom", fontsize=7,
                         color="0.2", style="italic", parse_math=False, zorder=0.6)
     if key is not None:
         obstacle_key(r, key)
+
+
+def _name_place(outline: FloatArray) -> tuple[float, float]:
+    """Where an obstacle's name goes: centred above its bounding box, NAME_GAP points
+    up. A contact point lies on the obstacle, so its cross, even at the top, does not
+    reach the name."""
+    lo, hi = outline.min(axis=0), outline.max(axis=0)
+    return float((lo[0] + hi[0]) / 2), float(hi[1])
 
 
 def _thin(g: ObstacleGeometry) -> bool:

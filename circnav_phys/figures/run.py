@@ -38,6 +38,7 @@ import numpy.typing as npt
 
 from ..sim.records import RunResult, target_track
 from . import marks as mk
+from .animation import MAX_FRAMES
 from .marks import MAX_AGENTS_KEYED, MAX_SAMPLES_DRAWN
 
 if TYPE_CHECKING:
@@ -72,8 +73,6 @@ class FigureFailure(NamedTuple):
     """What went wrong: the exception's type and message."""
 
 
-#: Frame budget of an animation, whatever the run's length: memory stays bounded.
-MAX_FRAMES = 150
 #: Above this many pairs the distance panel shows the minimum over pairs only.
 _MAX_PAIRS_DRAWN = 45
 _DPI = 130
@@ -108,8 +107,9 @@ def _draw_trajectories(r: RunResult, ax: Axes, key: mk.Key) -> None:
         centre = np.tile(np.asarray(at, float), (len(want), 1))
         mk.disks(ax, centre, [w[0] for w in want],
                  {"edgecolors": [w[1] for w in want], "linestyles": ":", "lw": 0.6})
-        key.disk("desired radius about the target at end (dotted)" if mk.moving_target(r)
-                 else "desired radius (dotted)", fill=False, ls=":", ec="0.3")
+        # one entry for (a)'s circles and (b)'s radii (issue 26 item 14); where the
+        # circles are centred is said by the target's entry
+        key.disk(mk.DESIRED_KEY, fill=False, ls=":", ec="0.3")
     mk.draw_target(r, ax, key)
     mk.draw_obstacles(r, ax, key)
     if r.contacts:
@@ -143,7 +143,7 @@ def _draw_distance_from_target(r: RunResult, ax: Axes, key: mk.Key) -> None:
                                          lw=0.9, transform=ax.get_yaxis_transform()),
                           autolim=False)
         mk.include(ax, np.full(len(pairs), r.t[0] if len(r.t) else 0.0), [p[0] for p in pairs])
-        key.line("desired radius (dotted)", color="0.3", ls=":", lw=0.9)
+        key.line(mk.DESIRED_KEY, color="0.3", ls=":", lw=0.9)
     mk.mark_events(r, ax, key)
     mk.sampling_key(r, key)
     ax.set_xlabel("t (s)")
@@ -188,10 +188,12 @@ def _min_over_pairs(r: RunResult, stride: int) -> tuple[FloatArray, FloatArray]:
 def _draw_inter_agent_distances(r: RunResult, ax: Axes, key: mk.Key, pair_key: mk.Key) -> None:
     n_pairs = len(r.ids) * (len(r.ids) - 1) // 2
     if n_pairs <= _MAX_PAIRS_DRAWN:
-        # a (colour, line style) per pair: 18 non-red colours times 3 styles >= 45 pairs
-        styles = ("-", "-.", (0, (4, 1, 1, 1, 1, 1)))
+        # a (colour, line style) per pair from the pairs' own palette, never an agent's
+        # colour (issue 26 item 14): 8 colours times 6 styles >= 45 pairs
+        colours, styles = mk.PAIR_COLOURS, mk.PAIR_STYLES
         for n, (a, b) in enumerate(itertools.combinations(range(len(r.ids)), 2)):
-            c, ls = mk.AGENT_COLOURS[n % 18], styles[n // 18 % 3]
+            c = colours[n % len(colours)]
+            ls = styles[n // len(colours) % len(styles)]
             ax.plot(r.t, np.hypot(r.x[:, a] - r.x[:, b], r.y[:, a] - r.y[:, b]), color=c,
                     ls=ls, lw=0.8)
             pair_key.line(f"{int(r.ids[a])}–{int(r.ids[b])}", color=c, ls=ls, lw=0.8)
@@ -249,7 +251,7 @@ def plot_overview(r: RunResult) -> Figure:
     _draw_inter_agent_distances(r, axs[1, 1], key, pair_key)
     if pair_key.entries:
         pair_key.beside(axs[1, 1], title="pair", ncol=1 + len(pair_key.entries) // 16)
-    key.on(fig, loc="outside lower center", ncol=5, fontsize=8)
+    key.below(fig, ncol=5, fontsize=8)  # in as many columns as fit
     config = f"\n{r.safety['configuration']}" if r.safety else ""  # which law ran
     fig.suptitle(f"{r.scenario_name}: {r.status}, {len(r.contacts)} contact(s){config}",
                  parse_math=False)
@@ -419,7 +421,10 @@ def animate(r: RunResult, out: Path, max_frames: int | None = None,
             ) -> list[FigureFailure]:
     """Write ``animation.gif`` (and ``animation.mp4`` where ffmpeg is available): disks,
     trails, target, desired circles, out-neighbour arrows and contacts, with a key as in
-    the figures, 860 x 640 px.
+    the figures, 860 x 640 px. The view follows the agents: each frame is zoomed to the
+    agents' extent then (disks, trails, the target), smoothed over neighbouring frames,
+    with a margin; nothing present is outside it
+    (:func:`~circnav_phys.figures.animation.view_limits`).
 
     At most ``max_frames`` (default :data:`MAX_FRAMES`) frames, evenly spaced over the
     run; each GIF frame is quantised to a 256-colour palette as soon as it is drawn, so

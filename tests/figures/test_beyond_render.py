@@ -58,8 +58,8 @@ def test_the_trajectory_panel_draws_and_keys_the_target_path_and_the_obstacles()
     key = key_of(fig)
     assert entry(key, "target's path (dashed)").get_linestyle() == "--"
     assert key["target at start"].get_markerfacecolor() == "none"
-    assert key["target at end"].get_marker() == "*"
-    entry(key, "desired radius about the target at end (dotted)")
+    assert key["target at end (the desired circles' centre)"].get_marker() == "*"
+    assert [text for text in key if "desired radius" in text] == ["desired radius (dotted)"]
     entry(key, "obstacle (grey)")
     assert entry(key, "wall of zero width (grey line)").get_linewidth() == 2.0
     entry(key, "italic text: obstacle names")
@@ -109,10 +109,10 @@ def test_an_animation_frame_shows_the_target_now_and_its_path_so_far():
     fig = render_animation.frame_figure(r, i)
     key = key_of(fig)
     for words in ("target's path so far (dashed)", "target at start",
-                  "desired radius about the target now", "obstacle (grey)",
+                  "desired radius (dotted)", "obstacle (grey)",
                   "wall of zero width", "obstacle names"):
         entry(key, words)
-    assert key["target now"].get_marker() == "*"
+    assert key["target now (the desired\ncircles' centre)"].get_marker() == "*"
     ax = fig.axes[0]
     stars = [ln for ln in ax.lines if ln.get_marker() == "*" and ln.get_markerfacecolor()
              != "none"]
