@@ -95,7 +95,7 @@ def _level_key(v: Any) -> tuple[int, Any]:
 
 def axis_table(rows: Sequence[Mapping[str, Any]], param: str) -> list[dict[str, Any]]:
     """Per level of ``param`` (ascending): the success rate with its 95 % Wilson interval
-    (:func:`circnav_phys.sweep.stats.rate`: converged_safe among the runs) and the count
+    (:func:`circnav_phys.sweep.stats.rate`: converging among the runs) and the count
     of every outcome."""
     column = f"param:{param}"
     levels = sorted({r[column] for r in rows}, key=_level_key)
@@ -121,13 +121,13 @@ def _level(v: Any, scale: float) -> str:
 
 def table_lines(table: Sequence[Mapping[str, Any]], feature: Feature) -> list[str]:
     """The markdown table of :func:`axis_table`."""
-    head = (f"| {feature.label} | runs | converged safely | rate | 95 % interval | contact |"
+    head = (f"| {feature.label} | runs | converging | rate | 95 % interval | contact |"
             " singular passage | slow escape | not converged | diverged | not run |")
     lines = [head, "| " + " | ".join(["---"] * 11) + " |"]
     for row in table:
         c = row["counts"]
         lines.append(f"| {_level(row['level'], feature.scale)} | {row['n']} |"
-                     f" {row['converged_safe']} | {_pct(row['rate'])} |"
+                     f" {row['converging']} | {_pct(row['rate'])} |"
                      f" {_interval(row['ci95'])} | {c['contact']} | {c['singular_passage']} |"
                      f" {c['slow_escape']} | {c['not_converged']} | {c['diverged']} |"
                      f" {row['not_run']} |")

@@ -35,14 +35,14 @@ def _fmt(x: Any, digits: int = 3) -> str:
 
 def _table(name: str, rows: list[dict[str, Any]], samples: int) -> list[str]:
     lines = [f"`scenarios/compare/{name}`, first {samples} samples:", "",
-             "| entrant | runs | converged safe | 95 % Wilson | with contact | 95 % Wilson |"
+             "| entrant | runs | converging | 95 % Wilson | with contact | 95 % Wilson |"
              " closest approach min / median (m) | other outcomes |",
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         others = ", ".join(f"{k.split(':', 1)[1]} {v}" for k, v in r.items()
-                           if k.startswith("outcome:") and v and k != "outcome:converged_safe")
+                           if k.startswith("outcome:") and v and k != "outcome:converging")
         lines.append(
-            f"| {r['entrant']} | {r['n']} | {r['converged_safe']} |"
+            f"| {r['entrant']} | {r['n']} | {r['converging']} |"
             f" [{_fmt(r['safe_ci95_low'])}, {_fmt(r['safe_ci95_high'])}] |"
             f" {r['with_contact']} |"
             f" [{_fmt(r['contact_ci95_low'])}, {_fmt(r['contact_ci95_high'])}] |"

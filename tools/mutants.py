@@ -148,10 +148,10 @@ MUTANTS: tuple[Mutant, ...] = (
            ("tests/analysis/test_convergence.py",),
            "V - V(eq) is judged against 0 instead of the Euler step's own boundary"),
     Mutant("singular_passage_counted_as_success", "circnav_phys/sweep/outcome.py",
-           '"singular_passage": "singular_passage"', '"singular_passage": "converged_safe"',
+           '"singular_passage": "singular_passage"', '"singular_passage": "converging"',
            ("tests/analysis/test_convergence.py", "tests/sweep/test_sweep.py",
             "tests/sweep/test_sweep_signals.py"),
-           "a run whose |A| passed below the threshold counts as converged_safe"),
+           "a run whose |A| passed below the threshold counts as converging"),
     # ---- graph, sensing schedule, noise
     Mutant("ties_to_highest_id", "circnav_phys/sim/topology.py",
            "key=lambda c: (-c[1], c[0]))[0]", "key=lambda c: (-c[1], -c[0]))[0]",

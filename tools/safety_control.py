@@ -25,8 +25,8 @@ def _counts(rows: list[dict[str, Any]]) -> str:
             f" {sum(r['outcome'] == 'contact' for r in ran)} (among certified starts"
             f" {sum(r['outcome'] == 'contact' for r in cert)}); runs with filter_uncertified"
             f" {sum(r.get('uncertified', 0) > 0 for r in ran)}, with filter_infeasible"
-            f" {sum(r.get('infeasible', 0) > 0 for r in ran)}; converged_safe"
-            f" {sum(r['outcome'] == 'converged_safe' for r in ran)}")
+            f" {sum(r.get('infeasible', 0) > 0 for r in ran)}; converging"
+            f" {sum(r['outcome'] == 'converging' for r in ran)}")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -171,7 +171,7 @@ def _column(rs: list[dict[str, Any]]) -> dict[str, str]:
         return {key: "not measured" for _, key in ROWS} | {"rate": "nan"}
     ran = [r for r in rs if r["outcome"] not in ("invalid", "error")]
     contact = sum(r["outcome"] == "contact" for r in ran)
-    safe = sum(r["outcome"] == "converged_safe" for r in ran)
+    safe = sum(r["outcome"] == "converging" for r in ran)
     outcomes: dict[str, int] = {}
     for r in ran:
         outcomes[r["outcome"]] = outcomes.get(r["outcome"], 0) + 1
@@ -204,7 +204,7 @@ def _column(rs: list[dict[str, Any]]) -> dict[str, str]:
         "certified": contacts_in(certified) if steps else "-",
         "started": (f"{len(started)} of {len(ran)}" if steps else "-"),
         "started_contact": contacts_in(started) if steps else "-",
-        "started_safe": (_pct(sum(r["outcome"] == "converged_safe" for r in started),
+        "started_safe": (_pct(sum(r["outcome"] == "converging" for r in started),
                               len(started)) if steps else "-"),
         "change": (f"mean {sum(r['mean_change'] * r['steps'] for r in ran) / steps:.3g},"
                    f" largest {max(r['max_change'] for r in ran):.3g}" if steps else "-"),
@@ -217,7 +217,7 @@ def _column(rs: list[dict[str, Any]]) -> dict[str, str]:
 ROWS = [
     ("runs (samples not run: disks overlapping at t = 0)", "runs"),
     ("contact rate [95 % Wilson]", "contact"),
-    ("safe convergence (converged_safe) [95 % Wilson]", "safe"),
+    ("safe convergence (converging) [95 % Wilson]", "safe"),
     ("outcomes", "outcomes"),
     ("filter active (command changed)", "active"),
     ("filter_infeasible", "infeasible"),
@@ -259,7 +259,7 @@ def _aim(basin: list[dict[str, Any]]) -> list[str]:
     for bound in BOUNDS:
         part = [r for r in basin if r["bound"] == bound and r["outcome"] != "invalid"]
         lit = [r for r in part if r["config"] == "literal"]
-        lit_safe = sum(r["outcome"] == "converged_safe" for r in lit)
+        lit_safe = sum(r["outcome"] == "converging" for r in lit)
         where = "no bound" if bound is None else f"bound {bound:g} rad/s"
         for c in FILTERS:
             fil = [r for r in part if r["config"] == c]
@@ -270,7 +270,7 @@ def _aim(basin: list[dict[str, Any]]) -> list[str]:
             rest = [r for r in fil if not r.get("certified_start")]
             s_c = sum(r["outcome"] == "contact" for r in started)
             r_c = sum(r["outcome"] == "contact" for r in rest)
-            safe = sum(r["outcome"] == "converged_safe" for r in fil)
+            safe = sum(r["outcome"] == "converging" for r in fil)
             out.append(
                 f"- {where}, {LABELS[c]}: contacts among the {len(started)} runs that start"
                 f" certified: {s_c} (aim: 0, {'met' if s_c == 0 else 'not met'}); among the"

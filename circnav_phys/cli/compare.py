@@ -43,7 +43,7 @@ def compare_command(args: argparse.Namespace) -> int:
     for row in table:
         low, high = row["safe_ci95_low"], row["safe_ci95_high"]
         interval = f"[{low:.3f}, {high:.3f}]" if low is not None else "[-]"
-        say(f"{row['entrant']}: {row['converged_safe']}/{row['n']} converged safe"
+        say(f"{row['entrant']}: {row['converging']}/{row['n']} converging"
             f" {interval}, {row['with_contact']} with contact")
     if any(r.interrupted for r in runs.values()):
         say("circnav compare: interrupted; rerun with the same --out to resume")

@@ -144,7 +144,7 @@ def compare_rows(runs: Mapping[str, Sequence[Mapping[str, Any]]]) -> list[dict[s
         dist = _finite([r.get("min_distance") for r in ran])
         table.append({
             "entrant": name, "n": ok["n"], "not_run": ok["not_run"],
-            "converged_safe": ok["converged_safe"], "safe_rate": ok["rate"],
+            "converging": ok["converging"], "safe_rate": ok["rate"],
             "safe_ci95_low": ok["ci95"][0], "safe_ci95_high": ok["ci95"][1],
             "with_contact": k_contact,
             "contact_rate": k_contact / len(ran) if ran else None,

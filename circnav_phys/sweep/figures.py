@@ -89,7 +89,7 @@ def basin_figure(sweep: LoadedSweep, rows: Sequence[Mapping[str, Any]]) -> Figur
         ax.set_xlabel(axis_label(axis.name))
         ax.set_ylim(-0.03, 1.03)
         ax.grid(alpha=0.3)
-    panels[0][0].set_ylabel("P(converged_safe), 95 % Wilson CI")
+    panels[0][0].set_ylabel("P(converging), 95 % Wilson CI")
     if panels[0][0].get_legend_handles_labels()[0]:
         panels[0][0].legend(fontsize=8, loc="lower left")
     else:  # no sample ran (every one invalid or an error): say so, not an empty key
@@ -126,7 +126,7 @@ def heatmap_figure(sweep: LoadedSweep, rows: Sequence[Mapping[str, Any]]) -> Fig
     ax.set_yticks(range(len(a.values)), [str(v) for v in a.values])
     ax.set_xlabel(axis_label(b.name))
     ax.set_ylabel(axis_label(a.name))
-    fig.colorbar(im, ax=ax, label="P(converged_safe)")
+    fig.colorbar(im, ax=ax, label="P(converging)")
     others = ", ".join(x.name for x in sweep.axes[2:])
     ax.set_title("success rate" + (f" (pooled over {others})" if others else ""), fontsize=9)
     fig.tight_layout()
@@ -157,7 +157,7 @@ def compare_figure(table: Sequence[Mapping[str, Any]]) -> Figure:
     plt = _plt()
     fig, ax = plt.subplots(figsize=(max(4.0, 1.6 * len(table) + 1.5), 3.6))
     names = [str(r["entrant"]) for r in table]
-    for shift, key, label, colour in ((-0.18, "safe", "converged safe", "tab:green"),
+    for shift, key, label, colour in ((-0.18, "safe", "converging", "tab:green"),
                                       (0.18, "contact", "with contact", "tab:red")):
         rates = [r[f"{key}_rate"] if r[f"{key}_rate"] is not None else float("nan")
                  for r in table]

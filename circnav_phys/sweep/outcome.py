@@ -21,7 +21,7 @@ the convergence verdicts are :func:`circnav_phys.analysis.convergence.judge`'s o
 - ``not_judged``: no contact, ran to the end, and judged on safety only: some agent's
   law states no objective and the scenario gives it no ``desired_radius`` (issue 21), so
   nothing says what it should converge to; a run, never a success;
-- ``converged_safe``: no contact, and every agent converging by all of those tests.
+- ``converging``: no contact, and every agent converging by all of those tests.
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ __all__ = ["classify", "convergence_columns", "final_errors", "run_sample"]
 
 
 #: The convergence verdict of a completed run without contact -> the sweep outcome.
-_BY_VERDICT = {"converging": "converged_safe", "singular_passage": "singular_passage",
+_BY_VERDICT = {"converging": "converging", "singular_passage": "singular_passage",
                "slow_escape": "slow_escape", "not_converged": "not_converged",
                "not_judged": "not_converged"}
 
@@ -57,7 +57,7 @@ def classify(summary: Mapping[str, Any]) -> tuple[str, str]:
     outcome = _BY_VERDICT.get(convergence["verdict"], "error")
     if convergence["verdict"] == "not_judged" and convergence.get("safety_only"):
         outcome = "not_judged"
-    return outcome, "" if outcome == "converged_safe" else convergence["text"]
+    return outcome, "" if outcome == "converging" else convergence["text"]
 
 
 def convergence_columns(convergence: Mapping[str, Any]) -> dict[str, Any]:

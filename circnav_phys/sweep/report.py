@@ -141,7 +141,7 @@ def _thresholds(c: Classify, rows: Sequence[Mapping[str, Any]]) -> dict[str, Any
                        " reaches the tolerance within the run's duration), or min |A| <"
                        f" {c.a_fraction} |A*|, or V - V(eq) is below the Euler step's"
                        " boundary (V never rises, so it cannot converge)",
-        "converged_safe": f"no contact, ran to the end, and {window} every agent's |radius"
+        "converging": f"no contact, ran to the end, and {window} every agent's |radius"
                           f" error| <= {c.radius_tolerance} m and every follower's |u_i -"
                           f" u_leader| <= {c.turn_rate_tolerance} rad/s at every sample,"
                           f" no error growing, min |A| >= {c.a_fraction} |A*| and V above"
@@ -152,7 +152,7 @@ def _thresholds(c: Classify, rows: Sequence[Mapping[str, Any]]) -> dict[str, Any
         "invalid": "the perturbed sample is not a valid scenario (e.g. overlapping"
                    " disks); not a run",
         "error": "the sample raised, or stopped for another reason; not a run",
-        "rates": "converged_safe / runs, where runs are converged_safe, contact, diverged,"
+        "rates": "converging / runs, where runs are converging, contact, diverged,"
                  " singular_passage, slow_escape, not_converged and not_judged (invalid and error"
                  " excluded), with 95 % Wilson score intervals",
         "admissible": "circnav check at t = 0: every counted condition of the theorems"

@@ -35,10 +35,10 @@ __all__ = [
     "as_list",
 ]
 
-OUTCOMES = ("converged_safe", "contact", "diverged", "singular_passage", "slow_escape",
+OUTCOMES = ("converging", "contact", "diverged", "singular_passage", "slow_escape",
             "not_converged", "not_judged", "error", "invalid")
 #: Outcomes that are runs of the law (the denominators of success rates).
-RUN_OUTCOMES = ("converged_safe", "contact", "diverged", "singular_passage", "slow_escape",
+RUN_OUTCOMES = ("converging", "contact", "diverged", "singular_passage", "slow_escape",
                 "not_converged", "not_judged")
 PERTURBATIONS = ("perturb_position", "perturb_heading")
 #: Largest number of cells (the product of the level axes' sizes). A choice: a 100 x 100

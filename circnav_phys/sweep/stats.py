@@ -32,12 +32,12 @@ def _num(v: float) -> float | None:
 
 
 def rate(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-    """Success (converged_safe) among the rows that ran, with a 95 % Wilson interval,
+    """Success (converging) among the rows that ran, with a 95 % Wilson interval,
     and how the runs ended (``outcomes``: every run outcome, summing to ``n``)."""
     ran = [r for r in rows if r["outcome"] in RUN_OUTCOMES]
-    k = sum(r["outcome"] == "converged_safe" for r in ran)
+    k = sum(r["outcome"] == "converging" for r in ran)
     lo, hi = wilson(k, len(ran))
-    return {"n": len(ran), "converged_safe": k, "rate": _num(k / len(ran) if ran else math.nan),
+    return {"n": len(ran), "converging": k, "rate": _num(k / len(ran) if ran else math.nan),
             "ci95": [_num(lo), _num(hi)], "not_run": len(rows) - len(ran),
             "outcomes": {o: sum(r["outcome"] == o for r in ran) for o in RUN_OUTCOMES}}
 

@@ -22,10 +22,14 @@ __all__ = ["MANIFEST_FILE", "ROWS_FILE", "RowLog", "prepare_out", "read_manifest
 
 ROWS_FILE = "samples.jsonl"
 MANIFEST_FILE = "sweep.json"
+#: Outcome words of older logs -> today's (issue 21: one word per outcome; a sweep
+#: written before it calls a safe, converging sample ``converged_safe``).
+LEGACY_OUTCOMES = {"converged_safe": "converging"}
 
 
 def read_rows(path: Path) -> dict[int, dict[str, Any]]:
-    """Finished rows by index; a line that is not a whole row (torn) is ignored. Two
+    """Finished rows by index (older outcome words read as today's:
+    :data:`LEGACY_OUTCOMES`); a line that is not a whole row (torn) is ignored. Two
     lines of one index raise :class:`SweepError`: the sweep writes one line per finished
     sample, so the log was edited or mixed with another, and which line is the sample's
     cannot be told."""
@@ -41,6 +45,8 @@ def read_rows(path: Path) -> dict[int, dict[str, Any]]:
                 continue
             if isinstance(row, dict) and isinstance(row.get("index"), int):
                 index = row["index"]
+                if row.get("outcome") in LEGACY_OUTCOMES:
+                    row["outcome"] = LEGACY_OUTCOMES[row["outcome"]]
                 if index in lines:
                     raise SweepError([Issue("", f"line {number} is sample {index} again"
                                             f" (first on line {lines[index]}): the log has"

@@ -198,7 +198,7 @@ def _sample(mapping: dict[str, Any]) -> dict[str, Any]:
 
 def test_a_singular_passage_is_counted_as_such_not_as_success():
     data = yaml.safe_load(DEFAULT.read_text())
-    assert _sample(data)["outcome"] == "converged_safe"
+    assert _sample(data)["outcome"] == "converging"
     # the same run with a threshold the sweep states above |A| (about 3.5-5 here):
     # |A| came below it, so whatever happened later is not a success
     data["monitors"] = {"singular_A": 10.0}

@@ -176,7 +176,7 @@ def test_circnav_check_json_reports_the_delayed_equilibria_per_pair(tmp_path, ca
 
 
 def test_the_basins_starts_that_converge_without_a_delay_do_not_with_one():
-    """Issue 21's done-when on the basin's samples 2, 3 and 9 (converged_safe at 10 s
+    """Issue 21's done-when on the basin's samples 2, 3 and 9 (converging at 10 s
     without a delay; all of its first 50 are measured in docs/convergence.md): with
     sensor.delay = 1 ms none is judged converging."""
     from circnav_phys.sweep import load_sweep, run_sample
@@ -185,10 +185,10 @@ def test_the_basins_starts_that_converge_without_a_delay_do_not_with_one():
     basin = load_sweep(ROOT / "scenarios" / "sweeps" / "case1_basin.yaml")
     for index in (2, 3, 9):
         job = sample_job(basin, index)
-        assert run_sample(job)["outcome"] == "converged_safe", index
+        assert run_sample(job)["outcome"] == "converging", index
         job["scenario"]["sensor"] = {**job["scenario"].get("sensor", {}), "delay": 0.001}
         row = run_sample(job)
-        assert row["outcome"] != "converged_safe" and row["convergence"] != "converging"
+        assert row["outcome"] != "converging" and row["convergence"] != "converging"
 
 
 def _default(duration: float = 2.0, **changes: Any) -> dict[str, Any]:

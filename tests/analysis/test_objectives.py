@@ -66,7 +66,7 @@ def test_the_stated_desired_radius_is_what_the_follower_is_judged_against():
     assert follower.radius_error.max < 0.05
     assert r.desired_radius[2] == 20.0
     row = _sample(_orbit({"desired_radius": 20.0}))
-    assert row["outcome"] == "converged_safe" and row["max_radius_error"] < 0.05
+    assert row["outcome"] == "converging" and row["max_radius_error"] < 0.05
 
 
 def test_the_same_orbit_with_desired_radius_28_is_not_converged():

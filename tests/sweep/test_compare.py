@@ -70,8 +70,8 @@ def test_the_table_is_the_entrants_own_rows_with_wilson_intervals_and_it_resumes
         rows = [json.loads(line) for line in
                 (out / row["entrant"] / ROWS_FILE).read_text().splitlines()]
         assert row["n"] + row["not_run"] == len(rows) == 4
-        k = sum(r["outcome"] == "converged_safe" for r in rows)
-        assert row["converged_safe"] == k
+        k = sum(r["outcome"] == "converging" for r in rows)
+        assert row["converging"] == k
         assert (row["safe_ci95_low"], row["safe_ci95_high"]) == pytest.approx(wilson(k, 4))
         c = sum(bool(r["contacts"]) for r in rows)
         assert row["with_contact"] == c

@@ -77,7 +77,7 @@ def test_head_on_run_is_a_contact() -> None:
 def test_formation_start_converges_safely_and_a_heading_offset_does_not() -> None:
     # judged over the last 5 s (classify.window): a 10 s run, past the transient
     good = run_sample(_job(_case1(duration=10.0)))
-    assert good["outcome"] == "converged_safe", good["message"]
+    assert good["outcome"] == "converging", good["message"]
     assert good["admissible"] is True and good["max_radius_error"] < 0.5
     assert good["convergence"] == "converging" and good["window_start"] == pytest.approx(5.0)
     bad = _case1(duration=0.5)
@@ -204,6 +204,27 @@ def test_resume_runs_only_the_missing_samples(tmp_path: Path) -> None:
     assert sum(summary["outcomes"].values()) == 6
 
 
+def test_a_log_written_before_the_rename_reads_converged_safe_as_converging(
+        tmp_path: Path) -> None:
+    """Issue 21: one word per outcome; older samples.jsonl files say ``converged_safe``
+    where today's say ``converging``."""
+    sweep = load_sweep(_sweep_file(tmp_path))
+    first = run_sweep(sweep, tmp_path / "a", workers=1, figures=False)
+    log = tmp_path / "a" / ROWS_FILE
+    rows = [json.loads(line) for line in log.read_text().splitlines()]
+    rows[0]["outcome"] = "converged_safe"  # sample 0 as an older sweep wrote it
+    log.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    again = run_sweep(sweep, tmp_path / "a", workers=1, figures=False)
+    assert again.ran == 0  # nothing rerun: an old row is a whole row
+    expected = _comparable(first.rows)
+    expected[0]["outcome"] = "converging"
+    assert _comparable(again.rows) == expected
+    summary = json.loads((tmp_path / "a" / "sweep_summary.json").read_text())
+    assert "converged_safe" not in summary["outcomes"]
+    assert summary["outcomes"]["converging"] == sum(
+        r["outcome"] == "converging" for r in expected) >= 1
+
+
 def test_another_sweep_is_refused_in_the_same_directory(tmp_path: Path) -> None:
     run_sweep(load_sweep(_sweep_file(tmp_path)), tmp_path / "out", workers=1, limit=1,
               figures=False)
@@ -222,7 +243,7 @@ def test_cli_sweep_writes_table_summary_and_figures(tmp_path: Path) -> None:
     summary = json.loads((tmp_path / "o" / "sweep_summary.json").read_text())
     levels = summary["by_level"]["perturb_heading.offset"]
     assert [lv["value"] for lv in levels] == [-0.2, 0.0, 0.2]
-    rule = summary["thresholds"]["converged_safe"]  # the sweep's tolerances, stated
+    rule = summary["thresholds"]["converging"]  # the sweep's tolerances, stated
     assert "|radius error| <= 0.5 m" in rule and "u_leader| <= 0.05 rad/s" in rule
     assert main(["sweep", str(tmp_path / "missing.yaml"), "--out", str(tmp_path / "x")]) == 2
 

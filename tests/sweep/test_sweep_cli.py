@@ -239,7 +239,7 @@ def test_sweep_figures_give_units_on_their_axes(tmp_path: Path) -> None:
         "perturb_position": {"sd": [0.0, 0.05]},
         "perturb_heading": {"offset": [-0.2, 0.2]},
         "follower_gains.mu": {"grid": [0.5, 1.0]}}))
-    rows = [{"outcome": "converged_safe", "admissible": True,
+    rows = [{"outcome": "converging", "admissible": True,
              "param:perturb_position.sd": sd, "param:perturb_heading.offset": off,
              "param:follower_gains.mu": mu}
             for sd in (0.0, 0.05) for off in (-0.2, 0.2) for mu in (0.5, 1.0)]

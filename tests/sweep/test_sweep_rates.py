@@ -1,6 +1,6 @@
 """A sweep's success rates and their intervals, against values computed by hand.
 
-``converged_safe / runs``, where runs exclude ``invalid`` and ``error`` samples (they are
+``converging / runs``, where runs exclude ``invalid`` and ``error`` samples (they are
 not runs of the law) and include ``singular_passage`` and ``slow_escape`` (runs of the
 law that did not succeed, whatever their final state), with 95 % Wilson score
 intervals; overall, per level, and split inside / outside the admissible set. The table
@@ -37,21 +37,21 @@ def _textbook_wilson(k: int, n: int) -> tuple[float, float]:
 
 # (mu, outcome, admissible): 19 rows, of which 15 are runs of the law.
 ROWS_SPEC = [
-    (0.5, "converged_safe", True), (0.5, "converged_safe", True),
-    (0.5, "converged_safe", False), (0.5, "contact", True),
+    (0.5, "converging", True), (0.5, "converging", True),
+    (0.5, "converging", False), (0.5, "contact", True),
     (0.5, "invalid", None), (0.5, "invalid", None), (0.5, "error", None),
     (0.5, "singular_passage", True), (0.5, "slow_escape", False),
-    (1.0, "converged_safe", True), (1.0, "converged_safe", False),
+    (1.0, "converging", True), (1.0, "converging", False),
     (1.0, "contact", True), (1.0, "contact", True), (1.0, "diverged", False),
     (1.0, "not_converged", True), (1.0, "error", True),
     (1.0, "singular_passage", True), (1.0, "slow_escape", True),
     (1.0, "singular_passage", False),
 ]
 
-#: (converged_safe, runs, Wilson 95 % low, high), computed by hand from ROWS_SPEC:
-#: mu = 0.5 has 6 runs (3 converged_safe, a contact, a singular passage, a slow
-#: escape), mu = 1.0 has 9 (2 converged_safe); inside the admissible set 10 runs
-#: (3 converged_safe), outside 5 (2).
+#: (converging, runs, Wilson 95 % low, high), computed by hand from ROWS_SPEC:
+#: mu = 0.5 has 6 runs (3 converging, a contact, a singular passage, a slow
+#: escape), mu = 1.0 has 9 (2 converging); inside the admissible set 10 runs
+#: (3 converging), outside 5 (2).
 EXPECTED = {
     "all": (5, 15, 0.1518, 0.5829),
     "mu=0.5": (3, 6, 0.1876, 0.8124),
@@ -85,7 +85,7 @@ def test_the_hand_computed_values_are_wilson_intervals():
 
 def _check(entry: dict[str, Any], expected: tuple[int, int, float, float]) -> None:
     k, n, lo, hi = expected
-    assert entry["converged_safe"] == k
+    assert entry["converging"] == k
     assert entry["n"] == n
     assert entry["rate"] == pytest.approx(k / n, abs=1e-12)
     assert entry["ci95"] == pytest.approx([lo, hi], abs=5e-5)
@@ -93,7 +93,7 @@ def _check(entry: dict[str, Any], expected: tuple[int, int, float, float]) -> No
 
 def test_rates_exclude_invalid_and_error_samples_from_the_runs(tmp_path):
     summary = _summary(tmp_path)
-    assert summary["outcomes"] == {"converged_safe": 5, "contact": 3, "diverged": 1,
+    assert summary["outcomes"] == {"converging": 5, "contact": 3, "diverged": 1,
                                    "singular_passage": 3, "slow_escape": 2,
                                    "not_converged": 1, "not_judged": 0, "error": 2,
                                    "invalid": 2}
@@ -102,7 +102,7 @@ def test_rates_exclude_invalid_and_error_samples_from_the_runs(tmp_path):
     assert success["all"]["not_run"] == 4
     # every run is counted in exactly one run outcome; a singular passage is a run that
     # failed, not a run left out
-    assert success["all"]["outcomes"] == {"converged_safe": 5, "contact": 3, "diverged": 1,
+    assert success["all"]["outcomes"] == {"converging": 5, "contact": 3, "diverged": 1,
                                           "singular_passage": 3, "slow_escape": 2,
                                           "not_converged": 1, "not_judged": 0}
     assert success["inside_admissible"]["outcomes"]["singular_passage"] == 2

@@ -32,10 +32,10 @@ def _rows(counts: dict[float, dict[str, int]], param: str = "sensor.delay") -> l
     return rows
 
 
-SYNTHETIC = {0.0: {"converged_safe": 38, "contact": 2},
-             0.05: {"converged_safe": 20, "contact": 15, "diverged": 3, "invalid": 2,
+SYNTHETIC = {0.0: {"converging": 38, "contact": 2},
+             0.05: {"converging": 20, "contact": 15, "diverged": 3, "invalid": 2,
                     "singular_passage": 4, "slow_escape": 5},
-             0.1: {"converged_safe": 1, "not_converged": 30, "contact": 8, "error": 1}}
+             0.1: {"converging": 1, "not_converged": 30, "contact": 8, "error": 1}}
 
 
 def test_the_table_gives_each_levels_rate_with_its_wilson_interval():
@@ -43,7 +43,7 @@ def test_the_table_gives_each_levels_rate_with_its_wilson_interval():
     assert [row["level"] for row in table] == [0.0, 0.05, 0.1]
     for row, (k, n, not_run) in zip(table, [(38, 40, 0), (20, 47, 2), (1, 39, 1)],
                                     strict=True):
-        assert (row["converged_safe"], row["n"], row["not_run"]) == (k, n, not_run)
+        assert (row["converging"], row["n"], row["not_run"]) == (k, n, not_run)
         assert row["rate"] == pytest.approx(k / n)
         assert row["ci95"] == pytest.approx(list(wilson(k, n)))
     assert table[1]["counts"]["diverged"] == 3 and table[2]["counts"]["not_converged"] == 30
@@ -57,7 +57,7 @@ def test_levels_are_sorted_as_numbers_whatever_the_row_order():
 
 def test_the_markdown_table_shows_the_numbers_in_the_features_units():
     lines = br.table_lines(br.axis_table(_rows(SYNTHETIC), "sensor.delay"), DELAY)
-    assert lines[0].startswith("| delay (ms) | runs | converged safely | rate |")
+    assert lines[0].startswith("| delay (ms) | runs | converging | rate |")
     assert lines[0].endswith("| contact | singular passage | slow escape | not converged |"
                              " diverged | not run |")
     lo, hi = wilson(20, 47)
@@ -71,8 +71,8 @@ def test_the_reading_is_computed_from_the_table():
     text = br.reading(table, DELAY)
     assert text.startswith("At delay 0 the rate is 95 %")
     assert "The first level whose interval lies wholly below the first level's is 50." in text
-    flat = br.axis_table(_rows({0.0: {"converged_safe": 20, "contact": 20},
-                                0.1: {"converged_safe": 18, "contact": 22}}), "sensor.delay")
+    flat = br.axis_table(_rows({0.0: {"converging": 20, "contact": 20},
+                                0.1: {"converging": 18, "contact": 22}}), "sensor.delay")
     assert "No level's interval lies wholly below" in br.reading(flat, DELAY)
 
 
@@ -103,11 +103,11 @@ def test_the_report_has_a_section_table_and_example_per_feature():
 
 
 def _lag_controls() -> dict[str, Any]:
-    rest = br.axis_table(_rows({0.0: {"converged_safe": 10, "contact": 10},
-                                0.005: {"converged_safe": 19, "contact": 1}},
+    rest = br.axis_table(_rows({0.0: {"converging": 10, "contact": 10},
+                                0.005: {"converging": 19, "contact": 1}},
                                "actuation.turn_lag"), "actuation.turn_lag")
-    shift = br.axis_table(_rows({0.0: {"converged_safe": 10, "contact": 10},
-                                 -0.0175: {"converged_safe": 18, "slow_escape": 2}},
+    shift = br.axis_table(_rows({0.0: {"converging": 10, "contact": 10},
+                                 -0.0175: {"converging": 18, "slow_escape": 2}},
                                 "perturb_heading.offset"), "perturb_heading.offset")
     return {"turn_lag_rest": {"table": rest, "sweep": "rest.yaml"},
             "turn_lag_shift": {"table": shift, "sweep": "shift.yaml"}}
@@ -116,7 +116,7 @@ def _lag_controls() -> dict[str, Any]:
 def test_the_lag_section_sets_both_starts_side_by_side_with_the_heading_shift_control():
     results = _results()
     results["turn_lag"]["table"] = br.axis_table(_rows(
-        {0.0: {"converged_safe": 10, "contact": 10}, 0.005: {"converged_safe": 9,
+        {0.0: {"converging": 10, "contact": 10}, 0.005: {"converging": 9,
                                                             "contact": 11}},
         "actuation.turn_lag"), "actuation.turn_lag")
     results["turn_lag"]["controls"] = _lag_controls()

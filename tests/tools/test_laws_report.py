@@ -20,7 +20,7 @@ def _row(outcome: str, contacts: int, d: float) -> dict[str, Any]:
 
 
 def test_the_table_shows_the_rows_counts_and_wilson_intervals():
-    rows = compare_rows({"a": [_row("converged_safe", 0, 7.0), _row("contact", 2, 1.0),
+    rows = compare_rows({"a": [_row("converging", 0, 7.0), _row("contact", 2, 1.0),
                                _row("invalid", 0, None)]})
     text = "\n".join(_tool()._table("x.yaml", rows, 3))
     assert "| a | 2 | 1 | [0.095, 0.905] | 1 | [0.095, 0.905] | 1.00 / 4.00 |" in text

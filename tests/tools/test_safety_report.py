@@ -25,9 +25,9 @@ def _row(i: int, config: str, outcome: str, certified: bool | None) -> dict[str,
 
 def test_the_aim_counts_uncertified_starts_apart_and_names_what_was_not_measured():
     tool = _tool()
-    rows = [_row(0, "backup", "contact", False), _row(1, "backup", "converged_safe", True),
+    rows = [_row(0, "backup", "contact", False), _row(1, "backup", "converging", True),
             _row(2, "backup", "contact", True), _row(0, "literal", "contact", None),
-            _row(1, "literal", "converged_safe", None), _row(2, "literal", "contact", None)]
+            _row(1, "literal", "converging", None), _row(2, "literal", "contact", None)]
     text = tool.build_report(rows, 3)
     aim = next(line for line in text.splitlines()
                if line.startswith("- bound 10 rad/s, backup"))
