@@ -61,18 +61,26 @@ def _frame_key(r: RunResult, trail_s: float) -> mk.Key:
     return key
 
 
-def _extent(r: RunResult, i: int, trail: int) -> FloatArray | None:
+def _row_extents(r: RunResult) -> FloatArray:
+    """(T, 4): x0, x1, y0, y1 (m) of the agents present at each row (inf where none)."""
+    ok = np.isfinite(r.x) & np.isfinite(r.y)
+    return np.column_stack([np.where(ok, r.x, np.inf).min(axis=1, initial=np.inf),
+                            np.where(ok, r.x, -np.inf).max(axis=1, initial=-np.inf),
+                            np.where(ok, r.y, np.inf).min(axis=1, initial=np.inf),
+                            np.where(ok, r.y, -np.inf).max(axis=1, initial=-np.inf)])
+
+
+def _extent(r: RunResult, rows: FloatArray, i: int, trail: int) -> FloatArray | None:
     """(x0, x1, y0, y1) m of what frame ``i`` must show: the present agents' disks,
-    their trails and the target now; None when no agent is present."""
-    rows = slice(max(0, i - trail), i + 1)
-    xs, ys = r.x[rows].ravel(), r.y[rows].ravel()
-    ok = np.isfinite(xs) & np.isfinite(ys)
-    if not ok.any():
+    their trails and the target now; None when no agent is present. ``rows``: the
+    :func:`_row_extents`."""
+    seen = rows[max(0, i - trail): i + 1]
+    if not np.isfinite(seen[:, 0]).any():
         return None
     at = mk.target_at_row(r, i)
-    xs, ys = np.r_[xs[ok], at[0]], np.r_[ys[ok], at[1]]
     s = r.safety_radius
-    return np.array([xs.min() - s, xs.max() + s, ys.min() - s, ys.max() + s])
+    return np.array([min(seen[:, 0].min(), at[0]) - s, max(seen[:, 1].max(), at[0]) + s,
+                     min(seen[:, 2].min(), at[1]) - s, max(seen[:, 3].max(), at[1]) + s])
 
 
 def view_limits(r: RunResult, frames: Sequence[int] | npt.NDArray[np.intp], trail: int
@@ -86,7 +94,8 @@ def view_limits(r: RunResult, frames: Sequence[int] | npt.NDArray[np.intp], trai
     average does too: nothing present is outside the view. Then a margin of
     ``VIEW_MARGIN`` of the half-span plus 2 R_s, and at least ``VIEW_MIN`` R_s across.
     A frame with no agent shows the target's track and the obstacles."""
-    boxes = [_extent(r, int(i), trail) for i in frames]
+    rows = _row_extents(r)
+    boxes = [_extent(r, rows, int(i), trail) for i in frames]
     fallback = _field(r)
     raw = np.array([b if b is not None else fallback for b in boxes]).reshape(-1, 4)
     n = len(raw)
