@@ -2,12 +2,10 @@
 # rest, the behaviour before issue 21): every agent's turn rate starts at w = 0 while the
 # formation is already turning at 3.5 rad/s, so each heading falls about tau u(0) behind
 # its command over the first steps. Same design and seed as beyond_turn_lag.yaml, so the
-# samples' perturbations are the same, index by index; the first 36 of its 240 (a balanced
-# prefix: 6 levels x 6), for the machine time; docs/beyond.md gives the full 240 from rest as
-# measured before issue 21 (the same code path).
+# samples' perturbations are the same, index by index: all 240 (6 levels x 40).
 description: Case 1 admissible, safe convergence against the turn-rate lag started from rest
 base: ../paper/case1_admissible.yaml
-samples: 36
+samples: 240
 seed: 15
 stop_on_contact: true
 set:

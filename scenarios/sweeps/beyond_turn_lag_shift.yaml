@@ -2,10 +2,11 @@
 # heading shifted by -tau u(0) (u(0) = 3.5 rad/s, Case 1's formation rate) for tau = 0 and
 # 5 ms (17.5 mrad): the start a lag from rest produces, without the lag. If this moves the
 # rate as the lag from rest does, the start, not the lag, is what changed the outcome.
-# Same perturbation sds and seed as the lag sweeps. 2 levels x 20 = 40 samples.
+# Same perturbation sds and seed as the lag sweeps. 2 levels x 40 = 80 samples (40 a
+# level, as the lag sweeps have).
 description: Case 1 admissible, no lag, headings shifted by -tau u(0)
 base: ../paper/case1_admissible.yaml
-samples: 40
+samples: 80
 seed: 15
 stop_on_contact: true
 vary:
