@@ -87,17 +87,29 @@ def convergence_columns(convergence: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def final_errors(summary: Mapping[str, Any]) -> tuple[float, float]:
-    """Largest |final radius error| (m) and follower |turn-rate error| (rad/s); NaN
-    (never within tolerance) where one is undefined for a present agent."""
+    """Largest |final radius error| (m) and |turn-rate error| (rad/s) against each present
+    agent's objective (issue 21: a follower's turn rate against its path's leader only
+    where its objective synchronises with it, against the objective's rate where it gives
+    one; an agent with no objective has no error to count); NaN (never within tolerance)
+    where one is undefined for an agent that has it. A summary without the judgement's
+    objectives: every radius error, and every follower against its leader."""
+    judged = (summary.get("convergence") or {}).get("agents") or {}
     worst_r = worst_u = 0.0
-    for a in summary["agents"].values():
+    for aid, a in summary["agents"].items():
         if not a["present_at_end"]:
+            continue
+        objective = (judged.get(aid) or {}).get("objective")
+        if objective is not None and objective["source"] == "none":
             continue
         e = a["final_radius_error"]
         worst_r = max(worst_r, math.inf if e is None else abs(e))
-        if a["role"] == "follower":
-            s = a.get("turn_rate_sync_error")
-            worst_u = max(worst_u, math.inf if s is None else abs(s))
+        if objective is None or objective["sync_leader"]:
+            if a["role"] == "follower":
+                s = a.get("turn_rate_sync_error")
+                worst_u = max(worst_u, math.inf if s is None else abs(s))
+        elif objective["turn_rate"] is not None:
+            u = a["final_turn_rate"]
+            worst_u = max(worst_u, math.inf if u is None else abs(u - objective["turn_rate"]))
     return worst_r, worst_u
 
 

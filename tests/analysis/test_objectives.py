@@ -173,3 +173,49 @@ def test_the_papers_laws_keep_the_papers_formation():
         if a.role == "follower":
             assert r.objectives[a.id].sync_leader
             assert r.desired_radius[a.id] == pytest.approx(a.speed / (28.0 / 8.0))
+
+
+def test_a_sweep_of_the_orbits_reports_each_objectives_verdict(tmp_path):
+    """The sweep itself, not only its per-sample function: a grid over the follower's
+    ``desired_radius`` (20, 28) and a sweep of the orbits without one give rows whose
+    outcome and ``max_radius_error`` column are the run's (issue 21: before, every row was
+    ``not_converged`` against the paper's rule with the column None), stored so."""
+    import json
+
+    import yaml
+
+    from circnav_phys.sweep import ROWS_FILE, load_sweep, run_sweep
+
+    base = tmp_path / "orbits.yaml"
+    base.write_text(yaml.safe_dump(_orbit()))
+
+    def sweep(name: str, vary: dict[str, Any], samples: int) -> list[dict[str, Any]]:
+        path = tmp_path / f"{name}.yaml"
+        path.write_text(yaml.safe_dump({"base": str(base), "samples": samples, "seed": 1,
+                                        "vary": vary}))
+        run = run_sweep(load_sweep(path), tmp_path / name, workers=1, figures=False)
+        assert run.complete
+        stored = [json.loads(line) for line in
+                  (tmp_path / name / ROWS_FILE).read_text().splitlines() if line.strip()]
+        assert sorted(r["outcome"] for r in stored) == sorted(r["outcome"] for r in run.rows)
+        return list(run.rows)
+
+    rows = {r["param:agents[1].desired_radius"]: r
+            for r in sweep("radii", {"agents[1].desired_radius": {"grid": [20.0, 28.0]}}, 2)}
+    assert rows[20.0]["outcome"] == "converged_safe", rows[20.0]["message"]
+    assert rows[20.0]["max_radius_error"] < 0.05
+    # the turn-rate column is the objective's too: a constant-turn follower is not asked to
+    # turn with its leader (the paper's rule would make it 3.5 - 0.5 = 3 rad/s)
+    assert rows[20.0]["max_turn_rate_error"] == 0.0
+    assert rows[28.0]["outcome"] == "not_converged"
+    assert rows[28.0]["max_radius_error"] == pytest.approx(8.0, abs=0.05)
+    assert "follower 2" in rows[28.0]["message"] and "radius error up to 8" in rows[28.0]["message"]
+    # without a desired_radius (the same turn rate, so the same run): safety only
+    [unset] = sweep("unset", {"agents[1].turn_rate": {"grid": [V_F / R_F]}}, 1)
+    assert unset["outcome"] == "not_judged" and "safety only" in unset["message"]
+    # the column counts the agents with an objective: the leader on its 8 m circle, not
+    # the follower against the paper's v_i / |omega| = 2.86 m (17 m off)
+    assert unset["max_radius_error"] < 0.05 and unset["max_turn_rate_error"] == 0.0
+    # nowhere the paper's rule: the leader is judged on its own radius (8 m), never off by
+    # the 4.01 m issue 21 found
+    assert all("leader 1" not in r["message"] for r in (*rows.values(), unset))
