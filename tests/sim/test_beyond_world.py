@@ -320,8 +320,14 @@ def test_a_lagging_paper_law_applies_its_first_command_over_the_first_step(tmp_p
     main(["run", str(path), "--out", str(out), "--no-figures"])
     with np.load(out / "trajectory.npz") as npz:
         np.testing.assert_array_equal(npz["u"][0], ideal)
+        # applied over the first step: each heading turned by u[0] dt in it
+        turned = np.remainder(npz["gamma"][1] - npz["gamma"][0] + np.pi, 2 * np.pi) - np.pi
+        np.testing.assert_allclose(turned, npz["u"][0] * 0.001, rtol=1e-9, atol=1e-12)
     rest = {**base, "actuation": {"turn_lag": 0.005, "turn_lag_start": "rest"}}
-    u_rest = simulate(scenario_from_mapping(rest)).u[0]
+    rest_run = simulate(scenario_from_mapping(rest))
+    u_rest = rest_run.u[0]
+    rest_turned = np.remainder(rest_run.gamma[1] - rest_run.gamma[0] + np.pi, 2 * np.pi) - np.pi
+    assert np.all(np.abs(rest_turned) < 0.2 * np.abs(ideal) * 0.001)  # from rest: far less
     # the leader's first command is its own; a follower's reads its leader's rate
     assert u_rest[0] == pytest.approx(ideal[0] * (1 - 0.005 / 0.001 * -np.expm1(-0.2)),
                                       rel=1e-9)
