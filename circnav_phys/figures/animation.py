@@ -33,6 +33,7 @@ def _frame_key(r: RunResult, trail_s: float) -> mk.Key:
     if any(math.isfinite(v) for v in r.desired_radius.values()):
         key.disk("desired radius about the target now (dotted)" if mk.moving_target(r)
                  else "desired radius (dotted)", fill=False, ls=":", ec="0.3")
+    mk.undrawn_radii_key(r, key, range(len(r.ids)))
     if (r.out_neighbour >= 0).any():
         key.line("→ out-neighbour", color="black", lw=0.8)
     if mk.moving_target(r):

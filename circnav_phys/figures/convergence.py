@@ -77,7 +77,8 @@ def _draw_column(col: HorizonColumn, axes: Sequence[Axes], key: mk.Key) -> None:
                 axes[0].plot(t[span], anchor / t[span], color="black", lw=0.8, ls=":")
                 key.line("guide ∝ 1/t (algebraic)", color="black", lw=0.8, ls=":")
                 guide_drawn = True
-        if lead is not None and lead in r.ids.tolist():
+        synchronised = judged.objective is None or judged.objective.sync_leader
+        if lead is not None and lead in r.ids.tolist() and synchronised:  # its objective's
             u_lead = np.asarray(r.tail["u"][:, int(np.flatnonzero(r.ids == lead)[0])])
             axes[1].plot(t, _floor(np.asarray(r.tail["u"][:, k]) - u_lead), **style)
         radius = np.hypot(np.asarray(r.tail["x"][:, k]) - r.target[0],

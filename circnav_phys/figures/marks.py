@@ -26,7 +26,7 @@ __all__ = [
     "disks", "draw_obstacles", "draw_target", "first_last", "include", "keyed",
     "line_collection", "mark_entries_exits", "mark_events", "moving_target",
     "obstacle_key", "obstacle_outline", "pyplot", "rows_drawn", "sample_stride", "sampling_key",
-    "target_at_row", "vlines",
+    "target_at_row", "undrawn_radii_key", "vlines",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -91,6 +91,27 @@ def desired_radii(r: RunResult, cols: Sequence[int]) -> list[tuple[float, str]]:
     if keyed(r):
         return radii
     return list({round(v, 2): (v, "0.4") for v, _ in radii}.values())
+
+
+def undrawn_radii_key(r: RunResult, key: Key, cols: Sequence[int]) -> None:
+    """Say in the key which of columns ``cols`` have no desired circle drawn, and why: an
+    agent with no objective is judged on safety only (issue 21), so it has no desired
+    radius; drawing the paper's rule instead would show a target it is not aiming at.
+    Above MAX_AGENTS_KEYED, one entry per reason with the count."""
+    why: dict[str, list[int]] = {}
+    for k in cols:
+        aid = int(r.ids[k])
+        if math.isfinite(r.desired_radius.get(aid, math.nan)):
+            continue
+        objective = r.objectives.get(aid)
+        words = ("no objective: judged on safety only"
+                 if objective is not None and objective.source == "none"
+                 else "it has none")
+        why.setdefault(words, []).append(aid)
+    for words, ids in why.items():
+        who = (f"agent {ids[0]}" if len(ids) == 1 else
+               f"agents {', '.join(map(str, ids))}" if keyed(r) else f"{len(ids)} agents")
+        key.add(f"{who}: no desired radius drawn ({words})")
 
 
 def sample_stride(r: RunResult) -> int:

@@ -110,6 +110,7 @@ def _draw_trajectories(r: RunResult, ax: Axes, key: mk.Key) -> None:
                  {"edgecolors": [w[1] for w in want], "linestyles": ":", "lw": 0.6})
         key.disk("desired radius about the target at end (dotted)" if mk.moving_target(r)
                  else "desired radius (dotted)", fill=False, ls=":", ec="0.3")
+    mk.undrawn_radii_key(r, key, cols.tolist())
     mk.draw_target(r, ax, key)
     mk.draw_obstacles(r, ax, key)
     if r.contacts:
@@ -144,6 +145,7 @@ def _draw_distance_from_target(r: RunResult, ax: Axes, key: mk.Key) -> None:
                           autolim=False)
         mk.include(ax, np.full(len(pairs), r.t[0] if len(r.t) else 0.0), [p[0] for p in pairs])
         key.line("desired radius (dotted)", color="0.3", ls=":", lw=0.9)
+    mk.undrawn_radii_key(r, key, range(len(r.ids)))
     mk.mark_events(r, ax, key)
     mk.sampling_key(r, key)
     ax.set_xlabel("t (s)")

@@ -231,3 +231,25 @@ def test_summary_json_carries_the_delayed_equilibria_as_evidence():
     plain = scenario_from_mapping(_default(1.0))
     summary0 = summary_dict(simulate(plain), "test", plain)
     assert all("delayed_equilibria" not in a for a in summary0["convergence"]["agents"].values())
+
+
+@pytest.mark.slow
+def test_none_of_the_delayed_basins_first_50_starts_is_judged_converging():
+    """Issue 21's done-when in full: scenarios/sweeps/case1_basin_delay.yaml (the basin
+    with sensor.delay = 1 ms, sample for sample) run for 10 s; no sample of the first 50
+    is judged converging (docs/convergence.md gives their outcomes). The opposite case is
+    in the default run: samples 2, 3 and 9 of the same starts without the delay converge
+    (test_the_basins_starts_that_converge_without_a_delay_do_not_with_one)."""
+    from circnav_phys.sweep import load_sweep, run_sample
+    from circnav_phys.sweep.sample import sample_job
+
+    delayed = load_sweep(ROOT / "scenarios" / "sweeps" / "case1_basin_delay.yaml")
+    jobs = [sample_job(delayed, index) for index in range(50)]
+    assert {job["scenario"]["sensor"]["delay"] for job in jobs} == {0.001}
+    rows = [run_sample(job) for job in jobs]
+    judged = [(row["index"], row["outcome"], row["convergence"]) for row in rows
+              if row["outcome"] == "converged_safe" or row["convergence"] == "converging"]
+    assert judged == [], judged
+    # the runs did run and were judged (not all invalid or errors)
+    assert sum(row["outcome"] in ("contact", "not_converged", "slow_escape",
+                                  "singular_passage") for row in rows) >= 40
