@@ -11,12 +11,14 @@ docs/convergence.md has the table.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
+from ..scenario.actuation import actuation_of
 from ..scenario.target import is_moving
 
 if TYPE_CHECKING:
-    from ..scenario.model import Agent, Scenario
+    from ..scenario.model import Scenario
 
 __all__ = ["boundary_model", "boundary_not_used"]
 
@@ -26,10 +28,12 @@ __all__ = ["boundary_model", "boundary_not_used"]
 _MODELLED_LAWS = ("paper", "constant_turn")
 
 
-def boundary_not_used(s: Scenario) -> list[str]:
+def boundary_not_used(s: Scenario, outside: Sequence[str] = ()) -> list[str]:
     """Why the Euler step's fixed points do not describe the simulated step, so that its
-    boundary is not used (issue 21; a sensing delay has its own model instead)."""
-    why = []
+    boundary is not used (issue 21; a sensing delay has its own model instead).
+    ``outside``: what changed the run from outside its scenario (turn rates commanded by
+    ``World.step(commands=...)``), already in words."""
+    why = list(outside)
     if s.sensor.communication_delay and not s.sensor.delay:
         why.append("sensor.communication_delay (the out-neighbour's turn rate is late, so"
                    " V' = -kappa Q does not hold)")
@@ -48,16 +52,17 @@ def boundary_model(s: Scenario) -> str:
     """``exact`` where the Euler step's boundary describes the step, else
     ``approximate: <why>`` (still used, and said so)."""
     why = []
-    if any(_turn_lag(s, a) > 0 for a in s.all_agents):
+    if any(actuation_of(s.actuation, a)[0] > 0 for a in s.all_agents):
         why.append("turn-rate lag (the fixed points are the same, V' = -kappa Q is not)")
+    if any(actuation_of(s.actuation, a)[1] > 0 for a in s.all_agents):
+        why.append("speed noise (the step's speeds vary about the fixed points')")
     if s.sensor.period > 0:
         why.append("sensor.period > 0 (sample and hold)")
     if s.sensor.model == "raycast" and (s.sensor.bearing_noise or s.sensor.alpha_noise):
         why.append("sensor noise")
     if s.sensor.neighbour_rate != "body":
         why.append("neighbour_rate estimate")
+    if s.obstacles:
+        why.append("obstacles (one that hides part of a neighbour's disk from the sensor, or"
+                   " touches an agent, changes the step; not modelled)")
     return "exact" if not why else "approximate: " + ", ".join(why)
-
-
-def _turn_lag(s: Scenario, a: Agent) -> float:
-    return float(a.turn_lag if a.turn_lag is not None else s.actuation.turn_lag)

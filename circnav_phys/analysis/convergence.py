@@ -31,8 +31,10 @@ formation for the paper's laws, its scenario's ``desired_radius``, or its law's
   margin is compared with the step's boundary, ``V_u - V(eq)`` (about -0.013 at
   dt = 1 ms for Table 1's pairs), not with 0, because a converged simulation settles
   below V(eq) (at about -0.003). Where that step does not describe the simulated one
-  (a communication delay alone, a safety filter, a moving target, a user's law) the
-  boundary is not used; with ``sensor.delay`` the delayed step's fixed points
+  (a communication delay alone, a safety filter, a moving target, a user's law, turn
+  rates commanded from outside) the boundary is not used, and where it is only an
+  approximation (a turn-rate lag, sensing noise or sampling, speed noise, obstacles)
+  every sentence that uses it says so; with ``sensor.delay`` the delayed step's fixed points
   (:mod:`.delayed_equilibrium`) are used instead: a pair with no stable collision-free
   one cannot converge. ``boundary_model`` says which.
 - singular passage: a ``singular_A`` monitor event of that follower anywhere in the run
@@ -253,6 +255,8 @@ class _Context(NamedTuple):
     t0: float
     col: Mapping[int, int]
     agents: Mapping[int, Agent]
+    outside: Sequence[str]
+    """What changed the run from outside its scenario, in words (:func:`judge`)."""
 
 
 def _sigma(c: _Context, aid: int) -> int:
@@ -389,7 +393,7 @@ def _pair_evidence(c: _Context, k: int, agent: Agent, j: int) -> tuple[dict[str,
     boundary = settles = math.nan
     escape: list[str] = []
     delayed = None
-    not_used = boundary_not_used(s)
+    not_used = boundary_not_used(s, c.outside)
     if not math.isfinite(radius_j):
         model = "not computed: the out-neighbour has no desired radius"
     elif s.sensor.delay > 0:
@@ -423,8 +427,10 @@ def _pair_evidence(c: _Context, k: int, agent: Agent, j: int) -> tuple[dict[str,
                       " (approaching the singularity A = 0)")
     margin = v_end - v_eq
     if math.isfinite(boundary) and margin < boundary:
+        approx = f" ({model})" if model.startswith("approximate") else ""
         escape.append(f"V - V(eq) = {margin:.3g} is below the step's boundary"
-                      f" {boundary:.3g}: V never rises, so it cannot converge (finding 1)")
+                      f" {boundary:.3g}{approx}: V never rises, so it cannot converge"
+                      " (finding 1)")
     return {"min_abs_A": min_a, "A_floor": floor, "A_star": a_star, "V": v_end,
             "V_eq": v_eq, "margin": margin, "boundary": boundary, "settles": settles,
             "boundary_model": model, "delayed": delayed}, escape
@@ -447,9 +453,13 @@ def _run_text(verdict: str, window: tuple[float, float], tol: Tolerances,
                 " step's boundary")
         other = sorted({a.boundary_model for a in paper
                         if not a.boundary_model.startswith(("exact", "approximate"))})
+        approx = sorted({a.boundary_model for a in paper
+                         if a.boundary_model.startswith("approximate")})
         if other:  # say which evidence was used instead of the Euler step's boundary
             text = text.replace(", V above the step's boundary",
                                 f"; the step's boundary: {'; '.join(other)}")
+        elif approx:  # used, and said to be an approximation here
+            text += f" ({'; '.join(approx)})"
         return text
     first = next(a for a in agents if a.verdict == verdict)
     others = sum(a.verdict == verdict for a in agents) - 1
@@ -460,10 +470,12 @@ def _run_text(verdict: str, window: tuple[float, float], tol: Tolerances,
     return f"{head}: {first.role} {first.id}{more}: {'; '.join(first.reasons)}"
 
 
-def judge(r: RunResult, scenario: Scenario, tolerances: Tolerances | None = None
-          ) -> Convergence:
+def judge(r: RunResult, scenario: Scenario, tolerances: Tolerances | None = None,
+          outside: Sequence[str] = ()) -> Convergence:
     """The run's convergence verdict over its final window, with each agent's evidence
-    (``tolerances``: :class:`Tolerances`' defaults when None)."""
+    (``tolerances``: :class:`Tolerances`' defaults when None). ``outside``: what changed
+    the run from outside its scenario, in words (a stepped World's commands): the Euler
+    step's boundary is then not used, and the evidence says why."""
     tolerances = Tolerances() if tolerances is None else tolerances
     tail_t = np.asarray(r.tail.get("t", np.zeros(0)), dtype=np.float64)
     horizon = tolerances.horizon if tolerances.horizon is not None else r.duration_simulated
@@ -476,7 +488,8 @@ def judge(r: RunResult, scenario: Scenario, tolerances: Tolerances | None = None
         t1 = float(tail_t[-1])
         mask = tail_t >= t1 - tolerances.window - 1e-9
         t0 = float(tail_t[mask][0])
-    c = _Context(r, scenario, tolerances, horizon, tail_t[mask], mask, t0, col, agents_by_id)
+    c = _Context(r, scenario, tolerances, horizon, tail_t[mask], mask, t0, col, agents_by_id,
+                 tuple(outside))
     if tail_t.size == 0:
         judged = tuple(AgentJudgement(
             int(aid), r.roles[k], "not_judged", ("no tail recorded (recording.tail = 0)",),

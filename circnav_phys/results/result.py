@@ -147,7 +147,10 @@ class Result:
         and ``external_commands`` when there were any (a loaded result: the file's)."""
         if self.saved_summary is not None:
             return json.loads(json.dumps(self.saved_summary))  # a copy of its own
-        out = summary_dict(self.record, version(), self.scenario)
+        outside = ([f"turn rates commanded from outside (World.step(commands=...): agent(s)"
+                    f" {', '.join(map(str, sorted(self.commanded)))} on"
+                    f" {self.commanded_steps} step(s))"] if self.commanded else [])
+        out = summary_dict(self.record, version(), self.scenario, outside=outside)
         if self.interventions:  # step-grid times, written as the other ones are
             out["interventions"] = [{**i._asdict(), "t": step_time(i.t, self.record.dt)}
                                     for i in self.interventions]

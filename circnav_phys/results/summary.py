@@ -46,7 +46,8 @@ def _num(v: float) -> float | None:
 
 
 def summary_dict(r: RunResult, version: str, scenario: Scenario | None = None,
-                 tolerances: Tolerances | None = None) -> dict[str, Any]:
+                 tolerances: Tolerances | None = None, outside: Sequence[str] = ()
+                 ) -> dict[str, Any]:
     """The machine-readable summary (summary.json).
 
     With the run's ``scenario`` it carries the convergence judgement
@@ -101,7 +102,7 @@ def summary_dict(r: RunResult, version: str, scenario: Scenario | None = None,
     v = verdict(r)
     moved = ({"target_final_position": [_num(float(c)) for c in r.target_path[-1]]}
              if moving else {})
-    convergence = convergence_summary(r, scenario, tolerances)
+    convergence = convergence_summary(r, scenario, tolerances, outside)
     return {
         "verdict": {"safety": v.safety, "convergence": convergence["verdict"],
                     "text": v.text},
@@ -130,7 +131,8 @@ def summary_dict(r: RunResult, version: str, scenario: Scenario | None = None,
 
 
 def convergence_summary(r: RunResult, scenario: Scenario | None,
-                        tolerances: Tolerances | None = None) -> dict[str, Any]:
+                        tolerances: Tolerances | None = None, outside: Sequence[str] = ()
+                        ) -> dict[str, Any]:
     """summary.json's ``convergence``: :func:`circnav_phys.analysis.convergence.judge` as a
     mapping; ``not_judged`` without a scenario, or with the error if the judgement
     could not be made (it never costs the run's other results)."""
@@ -140,7 +142,7 @@ def convergence_summary(r: RunResult, scenario: Scenario | None,
     from ..analysis.convergence import judge  # imports scipy: only when it is needed
 
     try:
-        return judge(r, scenario, tolerances).as_dict(r.dt)
+        return judge(r, scenario, tolerances, outside).as_dict(r.dt)
     except Exception as exc:  # noqa: BLE001 - reported, like a check that cannot be made
         return {"verdict": "not_judged", "text": f"NOT JUDGED: the judgement failed"
                 f" ({type(exc).__name__}: {exc})", "error": f"{type(exc).__name__}: {exc}"}

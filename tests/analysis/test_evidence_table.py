@@ -1,0 +1,173 @@
+"""Which evidence a verdict rests on, for every configuration (issue 21, part 2).
+
+The claims: the Euler step's fixed-point boundary is called ``exact`` only in the setting
+it models (per-step exact sensing, a fixed target, the paper's laws or constant_turn, no
+filter, nothing commanded from outside); where it is an approximation the evidence and
+every sentence that uses it say so; where it does not describe the step (a communication
+delay alone, a safety filter, a moving target, another law, turn rates commanded from
+outside) it is not used, and a converging run's text says what was used instead; with a
+sensing delay the delayed step's fixed points are. docs/convergence.md's table has one row
+per configuration, and each row's ``boundary_model`` is what the code writes.
+
+The pair: Table 1's follower 2 behind a leader turning at exactly 3.5 rad/s, started at
+the Euler step's stable fixed point, where it stays (test_convergence): converging in the
+paper's setting, so a configuration that keeps it there shows its converging text.
+"""
+
+from __future__ import annotations
+
+import cmath
+import copy
+import math
+import re
+from typing import Any
+
+import pytest
+
+from circnav_phys import World, simulate
+from circnav_phys.analysis.convergence import judge
+from circnav_phys.analysis.step_equilibrium import step_p
+from circnav_phys.scenario.model import scenario_from_mapping
+from tests.analysis.test_convergence import DT, GAINS, OMEGA, RADIUS, V_I, V_J, _pair
+from tests.paths import ROOT
+
+DOC = ROOT / "docs" / "convergence.md"
+
+
+def _pair_mapping(e1: float | None = None, duration: float = 6.0) -> dict[str, Any]:
+    eq, fp = _pair()
+    e1 = fp.states[0][2] if e1 is None else e1  # the stable fixed point
+    gamma_j = math.pi / 2
+    p_i = complex(RADIUS, 0.0) + cmath.exp(1j * gamma_j) * step_p(eq, e1, DT)
+    return {
+        "name": "pair", "duration": duration, "dt": DT, "topology": "static",
+        "sensor": {"model": "ideal"}, "follower_gains": GAINS,
+        "recording": {"keep": "summary", "tail": duration, "tail_every": 0.1},
+        "agents": [
+            {"id": 1, "role": "leader", "position": [RADIUS, 0.0], "speed": V_J,
+             "heading": gamma_j, "radius": RADIUS, "direction": "ccw",
+             "law": "constant_turn", "turn_rate": OMEGA},
+            {"id": 2, "role": "follower", "position": [p_i.real, p_i.imag], "speed": V_I,
+             "heading": gamma_j - e1}]}
+
+
+def _with(changes: dict[str, Any], base: dict[str, Any] | None = None) -> dict[str, Any]:
+    data = copy.deepcopy(base or _pair_mapping())
+    for key, value in changes.items():
+        if key == "leader":
+            data["agents"][0].update(value)
+        elif isinstance(value, dict) and isinstance(data.get(key), dict):
+            data[key] = {**data[key], **value}
+        else:
+            data[key] = value
+    return data
+
+
+#: docs/convergence.md's rows of pair evidence (the table's first cell, up to its first
+#: " (") -> the change to the pair that has that configuration, and the start of
+#: ``boundary_model`` the code must write there.
+CONFIGS: dict[str, tuple[dict[str, Any], str]] = {
+    "the paper's setting": ({}, "exact"),
+    "`sensor.delay` > 0": ({"sensor": {"delay": 0.001}}, "delayed step (sensor.delay = "),
+    "`sensor.communication_delay` alone": (
+        {"sensor": {"communication_delay": 0.001}}, "not used: sensor.communication_delay"),
+    "a safety filter on any agent": ({"safety": {"filter": "cbf"}},
+                                     "not used: a safety filter"),
+    "a moving target": ({"target": {"motion": "linear", "start": [0.0, 0.0], "speed": 0.5,
+                                    "heading": 0.3}}, "not used: a moving target"),
+    "any agent under another law": ({"leader": {"law": "gvf_circle", "turn_rate": None}},
+                                    "not used: law 'gvf_circle'"),
+    "turn rates commanded from outside": ({}, "not used: turn rates commanded from outside"),
+    "a turn-rate lag": ({"actuation": {"turn_lag": 0.005}}, "approximate: turn-rate lag"),
+    "speed noise": ({"actuation": {"speed_noise": 1e-6}}, "approximate: speed noise"),
+    "`sensor.period` > 0": ({"sensor": {"period": 0.002}}, "approximate: sensor.period"),
+    "sensor noise": ({"sensor": {"model": "raycast", "bearing_noise": 1e-7}},
+                     "approximate: sensor noise"),
+    "`neighbour_rate: estimate`": ({"sensor": {"neighbour_rate": "estimate"}},
+                                   "approximate: neighbour_rate estimate"),
+    "obstacles": ({"obstacles": [{"shape": "circle", "centre": [200.0, 200.0],
+                                  "radius": 1.0}]}, "approximate: obstacles"),
+}
+
+
+def _judged(name: str, base: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
+    """The pair with ``name``'s configuration: (the follower's judgement, summary.json's
+    convergence)."""
+    changes, _ = CONFIGS[name]
+    data = _with(changes, base)
+    if name == "turn rates commanded from outside":
+        world = World(data)
+        while not world.done:  # the leader commanded its own constant turn
+            world.step(100, commands={1: OMEGA})
+        convergence = world.result().summary["convergence"]
+        return convergence["agents"]["2"], convergence
+    s = scenario_from_mapping(data)
+    c = judge(simulate(s), s)
+    as_dict = c.as_dict(s.dt)
+    return as_dict["agents"]["2"], as_dict
+
+
+@pytest.mark.parametrize("name", list(CONFIGS))
+def test_the_evidence_names_its_model_and_only_the_papers_setting_is_exact(name):
+    follower, convergence = _judged(name)
+    _, prefix = CONFIGS[name]
+    model = follower["boundary_model"]
+    assert model.startswith(prefix), model
+    if name != "the paper's setting":
+        assert "exact" not in model
+    if model.startswith(("not used", "delayed")):
+        assert follower["boundary"] is None  # the Euler step's boundary is not used
+    else:
+        assert follower["boundary"] < 0
+    if convergence["verdict"] == "converging" and prefix != "exact":
+        # the one line says what the judgement rested on
+        assert prefix.split(" (")[0] in convergence["text"], convergence["text"]
+
+
+def test_configurations_that_keep_the_pair_at_rest_say_so_in_the_converging_line():
+    """The opposite cases of the text check above are exercised: the pair stays at its
+    fixed point with a lag from its first command, a far obstacle and commands equal to
+    the leader's own law, and each converging line names the model it used."""
+    for name, words in [("the paper's setting", "V above the step's boundary"),
+                        ("a turn-rate lag", "(approximate: turn-rate lag"),
+                        ("obstacles", "(approximate: obstacles"),
+                        ("turn rates commanded from outside",
+                         "the step's boundary: not used: turn rates commanded from outside")]:
+        _, convergence = _judged(name)
+        assert convergence["verdict"] == "converging", (name, convergence["text"])
+        assert words in convergence["text"], convergence["text"]
+    _, plain = _judged("the paper's setting")
+    assert "approximate" not in plain["text"] and "not used" not in plain["text"]
+
+
+def test_a_margin_below_an_approximate_boundary_says_it_is_approximate():
+    _, fp = _pair()
+    e_s, e_u = fp.states[0][2], fp.states[1][2]
+    below = _pair_mapping(e_u - 0.3 * (e_s - e_u), duration=10.0)
+    follower, convergence = _judged("a turn-rate lag", below)
+    assert follower["verdict"] == "slow_escape"
+    reason = next(w for w in follower["reasons"] if "below the step's boundary" in w)
+    assert "(approximate: turn-rate lag" in reason
+    # the opposite: in the paper's setting the same start's reason does not say it
+    exact, _ = _judged("the paper's setting", below)
+    assert not any("approximate" in w for w in exact["reasons"])
+
+
+def _doc_rows() -> list[list[str]]:
+    text = DOC.read_text()
+    section = text[text.index("## Which evidence each verdict rests on"):]
+    section = section[:section.index("\n## ", 3)]
+    rows = [ln for ln in section.splitlines() if ln.startswith("| ")][2:]  # after the head
+    return [[c.strip() for c in re.split(r"(?<!\\)\|", ln)[1:-1]] for ln in rows]
+
+
+def test_the_docs_table_has_a_row_per_configuration_as_the_code_words_it():
+    rows = {cells[0].split(" (")[0]: cells for cells in _doc_rows()}
+    pair_rows = {k: v for k, v in rows.items() if k in CONFIGS}
+    assert set(pair_rows) == set(CONFIGS), sorted(set(rows) ^ set(CONFIGS))
+    for name, cells in pair_rows.items():
+        quoted = re.findall(r"`([^`]*)`", cells[-1])
+        assert quoted, cells
+        _, prefix = CONFIGS[name]
+        words = quoted[0].split("...")[0].rstrip()  # "..." stands for the details
+        assert words and (prefix.startswith(words) or words.startswith(prefix)), (name, words)
