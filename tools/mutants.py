@@ -394,6 +394,25 @@ MUTANTS: tuple[Mutant, ...] = (
            "    return n * speed / (k * math.pi * d)", "    return n * speed / (k * d)",
            ("tests/laws/test_published_laws.py",),
            "the {n/d} polygon's radius n v / (k pi d) without pi"),
+    # ---- verdicts for everything the simulator runs (issue 21)
+    Mutant("commanded_run_judged_as_the_scenarios", "circnav_phys/results/result.py",
+           "out = summary_dict(self.record, version(), self.scenario, outside=outside)",
+           "out = summary_dict(self.record, version(), self.scenario)",
+           ("tests/analysis/test_evidence_table.py",),
+           "a run with turn rates commanded from outside claims the Euler boundary exact"),
+    Mutant("obstacles_leave_the_boundary_exact", "circnav_phys/analysis/boundary.py",
+           "    if s.obstacles:\n", "    if False:\n",
+           ("tests/analysis/test_evidence_table.py",),
+           "with obstacles the Euler step's boundary is called exact"),
+    Mutant("turn_rate_column_against_the_leader", "circnav_phys/sweep/outcome.py",
+           'if objective is None or objective["sync_leader"]:', "if True:",
+           ("tests/analysis/test_objectives.py::"
+            "test_a_sweep_of_the_orbits_reports_each_objectives_verdict",),
+           "the sweep's max_turn_rate_error holds every follower to its leader's turn rate"),
+    Mutant("figures_key_no_undrawn_radius", "circnav_phys/figures/marks.py",
+           '        key.add(f"{who}: no desired radius drawn ({words})")', "        pass",
+           ("tests/figures/test_objective_figures.py",),
+           "an agent without an objective has no circle and the key does not say why"),
 )
 
 
