@@ -248,7 +248,7 @@ def test_none_of_the_delayed_basins_first_50_starts_is_judged_converging():
     assert {job["scenario"]["sensor"]["delay"] for job in jobs} == {0.001}
     rows = [run_sample(job) for job in jobs]
     judged = [(row["index"], row["outcome"], row["convergence"]) for row in rows
-              if row["outcome"] == "converged_safe" or row["convergence"] == "converging"]
+              if row["outcome"] == "converging" or row["convergence"] == "converging"]
     assert judged == [], judged
     # the runs did run and were judged (not all invalid or errors)
     assert sum(row["outcome"] in ("contact", "not_converged", "slow_escape",

@@ -202,7 +202,7 @@ def test_a_sweep_of_the_orbits_reports_each_objectives_verdict(tmp_path):
 
     rows = {r["param:agents[1].desired_radius"]: r
             for r in sweep("radii", {"agents[1].desired_radius": {"grid": [20.0, 28.0]}}, 2)}
-    assert rows[20.0]["outcome"] == "converged_safe", rows[20.0]["message"]
+    assert rows[20.0]["outcome"] == "converging", rows[20.0]["message"]
     assert rows[20.0]["max_radius_error"] < 0.05
     # the turn-rate column is the objective's too: a constant-turn follower is not asked to
     # turn with its leader (the paper's rule would make it 3.5 - 0.5 = 3 rad/s)
