@@ -178,6 +178,131 @@ LAG_CONTROLS = (
 )
 
 
+#: The lag's oscillation control (issue 21): single runs of Case 1's admissible start
+#: (unperturbed), the lag started at the first command: (tau s, dt s, leader law,
+#: duration s). The levels around the sweep's 30 ms at the sweeps' dt; the same 30 ms for
+#: twice as long (the horizon), with the leader on constant_turn (is it the leader law's
+#: loop?) and at half the step (is the onset the step's?).
+LAG_OSCILLATION = (
+    (0.02, 0.001, "paper", 20.0), (0.025, 0.001, "paper", 20.0),
+    (0.0275, 0.001, "paper", 20.0), (0.03, 0.001, "paper", 20.0),
+    (0.03, 0.001, "paper", 40.0), (0.03, 0.001, "constant_turn", 20.0),
+    (0.02, 0.0005, "paper", 20.0), (0.025, 0.0005, "paper", 20.0),
+)
+#: rad/s: a turn rate whose peak-to-peak about its least-squares line over a run's last
+#: 5 s exceeds this oscillates (*choice*: ten times the largest a settling run of these
+#: keeps, 1.4e-4 rad/s, measured).
+OSCILLATING = 1e-3
+
+
+def lag_oscillation(simulate: Callable[[Any], Any], scenario_from_mapping: Callable[[Any], Any],
+                    runs: Sequence[tuple[float, float, str, float]] = LAG_OSCILLATION
+                    ) -> list[dict[str, Any]]:
+    """Per run of ``runs``: each agent's turn rate u over the last 5 s, its peak-to-peak
+    about its least-squares line (rad/s), and the leader's strongest frequency above 1 Hz."""
+    import numpy as np
+
+    out = []
+    for tau, dt, leader, duration in runs:
+        data = _base()
+        data.update(duration=duration, dt=dt, actuation={"turn_lag": tau})
+        if leader != "paper":
+            data["agents"][0].update(law=leader, turn_rate=3.5)  # its circle, exactly
+        r = simulate(scenario_from_mapping(data))
+        last = r.t >= r.t[-1] - 5.0 - 1e-9
+        t = r.t[last]
+        p2p = []
+        for k in range(r.u.shape[1]):
+            u = r.u[last, k]
+            u = u - np.polyval(np.polyfit(t, u, 1), t)
+            p2p.append(float(u.max() - u.min()))
+        u0 = r.u[last, 0] - np.polyval(np.polyfit(t, r.u[last, 0], 1), t)
+        f = np.fft.rfftfreq(len(u0), d=float(t[1] - t[0]))
+        spectrum = np.abs(np.fft.rfft(u0))
+        out.append({"tau": tau, "dt": dt, "leader": leader, "duration": duration,
+                    "window": [float(t[0]), float(t[-1])], "p2p": p2p,
+                    "hz": float(f[f > 1.0][np.argmax(spectrum[f > 1.0])]),
+                    "contacts": len(r.contacts)})
+    return out
+
+
+def heading_behind(simulate: Callable[[Any], Any], scenario_from_mapping: Callable[[Any], Any],
+                   tau: float = 0.005) -> dict[str, Any]:
+    """Issue 21's explanation, measured: Case 1's admissible start with a lag of ``tau``
+    from rest and from the first command, each agent's heading difference (rad, rest minus
+    first command) at t = 10 tau, beside tau u(0) (u(0): the first command)."""
+    import numpy as np
+
+    def run(start: str) -> Any:
+        data = _base()
+        data.update(duration=10 * tau, actuation={"turn_lag": tau, "turn_lag_start": start})
+        return simulate(scenario_from_mapping(data))
+
+    rest, first = run("rest"), run("first_command")
+    shift = np.angle(np.exp(1j * (rest.gamma[-1] - first.gamma[-1])))
+    return {"tau": tau, "t": float(first.t[-1]), "ids": [int(i) for i in first.ids],
+            "shift": [float(v) for v in shift],
+            "predicted": [float(tau * u) for u in first.u[0]]}
+
+
+def _osc_lines(runs: Sequence[Mapping[str, Any]]) -> list[str]:
+    """The oscillation control's table and its reading, computed."""
+    if not runs:
+        return []
+    lines = ["### Does a lag of about 30 ms make the loop oscillate? (issue 21)", "",
+             "Single runs of Case 1's admissible start (unperturbed), the lag from the first"
+             " command; each agent's turn rate u over the run's last 5 s, its peak-to-peak"
+             " about its least-squares line (a settling rate's slow drift taken out) and the"
+             " leader's strongest frequency above 1 Hz:", "",
+             "| tau (ms) | dt (ms) | leader's law | window (s) | leader: u peak-to-peak"
+             " (rad/s) | at (Hz) | followers: largest u peak-to-peak (rad/s) | contacts |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for o in runs:
+        hz = f"{o['hz']:.3g}" if o["p2p"][0] > OSCILLATING else "—"
+        lines.append(f"| {o['tau'] * 1000:g} | {o['dt'] * 1000:g} | `{o['leader']}` |"
+                     f" {o['window'][0]:.4g}-{o['window'][1]:.4g} | {o['p2p'][0]:.2g} | {hz} |"
+                     f" {max(o['p2p'][1:]):.2g} | {o['contacts']} |")
+
+    def oscillates(o: Mapping[str, Any]) -> bool:
+        return bool(max(o["p2p"]) > OSCILLATING)
+
+    paper_1ms = [o for o in runs if o["leader"] == "paper" and o["dt"] == 0.001
+                 and o["duration"] == 20.0]
+    still = [f"{o['tau'] * 1000:g}" for o in paper_1ms if not oscillates(o)]
+    moving = [o for o in paper_1ms if oscillates(o)]
+    words = [f"At dt = 1 ms (the sweeps' step) the turn rates settle (every peak-to-peak"
+             f" below {OSCILLATING:g} rad/s) at {', '.join(still) or 'none'} ms"]
+    if moving:
+        first = moving[0]
+        words.append(
+            f" and oscillate from {first['tau'] * 1000:g} ms: the leader's at"
+            f" {first['hz']:.3g} Hz, {first['p2p'][0]:.2g} rad/s peak-to-peak, the followers'"
+            f" at most {max(first['p2p'][1:]):.2g} rad/s")
+    words.append(".")
+    long = [o for o in runs if o["duration"] > 20.0]
+    for o in long:
+        words.append(f" Run for {o['duration']:g} s, {o['tau'] * 1000:g} ms gives"
+                     f" {o['p2p'][0]:.2g} rad/s over {o['window'][0]:.4g}-{o['window'][1]:.4g} s"
+                     " (the horizon does not decide it).")
+    for o in runs:
+        if o["leader"] != "paper":
+            words.append(f" With the leader on `{o['leader']}` instead of the paper's leader"
+                         f" law, {o['tau'] * 1000:g} ms "
+                         + ("still oscillates" if oscillates(o) else
+                            f"does not (largest peak-to-peak {max(o['p2p']):.2g} rad/s): the"
+                            " oscillation is the paper's leader law's loop with the lag, which"
+                            " the followers carry") + ".")
+    fine = [o for o in runs if o["dt"] != 0.001]
+    if fine:
+        osc_fine = [f"{o['tau'] * 1000:g}" for o in fine if oscillates(o)]
+        tried = ", ".join(f"{o['tau'] * 1000:g}" for o in fine)
+        words.append(f" At dt = {fine[0]['dt'] * 1000:g} ms the leader oscillates at"
+                     f" {', '.join(osc_fine) or 'none'} of {tried} ms"
+                     + (": where it starts depends on the step, so \"about 30 ms\" holds for"
+                        " dt = 1 ms only" if osc_fine else "") + ".")
+    return [*lines, "", "".join(words), ""]
+
+
 def _lag_lines(res: Mapping[str, Any], feature: Feature) -> list[str]:
     """The lag section's two starts side by side and the heading-shift control."""
     controls = res.get("controls")
@@ -190,13 +315,16 @@ def _lag_lines(res: Mapping[str, Any], feature: Feature) -> list[str]:
              "The lag is integrated exactly, but where it starts matters: Case 1's formation"
              " is already turning at u(0) = 3.5 rad/s at t = 0. Started from rest"
              " (`actuation.turn_lag_start: rest`, the behaviour before issue 21), every"
-             " agent's turn rate rises from 0, so each heading falls about tau u(0) behind"
-             " its command (17.5 mrad at 5 ms) over the first steps: the start moves, and"
+             " agent's turn rate rises from 0, so each heading falls behind, towards tau u(0)"
+             " (17.5 mrad at 5 ms), over the first steps (measured below: the followers'"
+             " stay there): the start moves, and"
              " on the law's one-sided formation (docs/convergence.md) a shift of the"
              " headings decides which side a start is on. The table above starts the lag at"
              " each agent's first command (the default, an agent already in flight); the"
              f" same samples started from rest (`{rest['sweep']}`: the same design and seed,"
-             " so sample i starts identically in both; it runs a balanced prefix of them):",
+             " so sample i starts identically in both"
+             + ("" if _runs(rest["table"]) == _runs(res["table"]) else
+                "; it runs a balanced prefix of them") + "):",
              "",
              "| turn-rate lag tau (ms) | first command: rate | 95 % interval | from rest: rate |"
              " 95 % interval |", "| --- | --- | --- | --- | --- |"]
@@ -209,27 +337,67 @@ def _lag_lines(res: Mapping[str, Any], feature: Feature) -> list[str]:
         "turn_lag_rest", "", "actuation.turn_lag", "turn-rate lag tau (ms), from rest",
         1000.0, {}, "")), "",
         "The control: no lag at all, every follower's heading shifted by -tau u(0) at the"
-        f" start (`{shift['sweep']}`; a lag from rest also delays the leader, which this"
-        " does not):", "", *table_lines(shift["table"], Feature(
+        f" start (`{shift['sweep']}`; the leader is not shifted):", "",
+        *table_lines(shift["table"], Feature(
             "turn_lag_shift", "", "perturb_heading.offset", "heading shift, no lag (mrad)",
             1000.0, {}, "")), ""]
     shifted = {row["level"]: row for row in shift["table"]}
     moved, still = shifted.get(-0.0175), shifted.get(0.0)
+    behind = res.get("behind")
+    if behind:
+        followers = behind["shift"][1:]
+        kept = all(abs(d + p) < 0.2 * p for d, p in zip(followers, behind["predicted"][1:],
+                                                          strict=True))
+        leader_back = abs(behind["shift"][0]) < 0.2 * behind["predicted"][0]
+        lines += [
+            f"The start, measured (the unperturbed start, tau = {behind['tau'] * 1000:g} ms):"
+            f" each agent's heading at t = {behind['t']:g} s from rest minus from the first"
+            f" command is {', '.join(f'{d * 1000:+.3g}' for d in behind['shift'])} mrad"
+            f" (agents {', '.join(map(str, behind['ids']))}), against -tau u(0) ="
+            f" {', '.join(f'{-p * 1000:+.3g}' for p in behind['predicted'])} mrad."
+            + (" The followers' headings stay about tau u(0) behind" if kept else
+               " The followers' headings do not stay tau u(0) behind")
+            + ("; the leader's own law brings its heading back (the heading-shift control"
+               " shifts the followers only)." if leader_back else "."), ""]
     if moved and still and 0.005 in first and 0.005 in by_rest:
+        r5, f5 = by_rest[0.005], first[0.005]
+        # the control decides only what its intervals resolve
+        above = moved["ci95"][0] > still["ci95"][1]
+        alike = moved["ci95"][0] <= r5["ci95"][1] and r5["ci95"][0] <= moved["ci95"][1]
+        verdict = (" The lag from rest \"helped\" by moving the start, not by lagging: the"
+                   " shift alone moves the rate above the unshifted one's interval, to where"
+                   " the lag from rest puts it." if above and alike else
+                   " The control does not resolve it: the shifted rate's interval "
+                   + ("does not lie above the unshifted one's" if not above else
+                      "does not overlap the 5 ms lag from rest's") + ".")
         lines += [
             f"Read together: without any lag, the followers' headings shifted by -17.5 mrad"
             f" (tau u(0) at 5 ms) converge safely at {_pct(moved['rate'])}"
             f" {_interval(moved['ci95'])} against {_pct(still['rate'])}"
-            f" {_interval(still['ci95'])} unshifted, as a 5 ms lag from rest does"
-            f" ({_pct(by_rest[0.005]['rate'])} {_interval(by_rest[0.005]['ci95'])}); a 5 ms"
-            f" lag started at the first command gives {_pct(first[0.005]['rate'])}"
-            f" {_interval(first[0.005]['ci95'])}. The lag from rest \"helped\" by moving the"
-            " start, not by lagging. (The rates do not depend on the machine's load.)", ""]
-    return lines
+            f" {_interval(still['ci95'])} unshifted; a 5 ms lag from rest gives"
+            f" {_pct(r5['rate'])} {_interval(r5['ci95'])}, started at the first command"
+            f" {_pct(f5['rate'])} {_interval(f5['ci95'])}.{verdict} (The rates do not depend"
+            " on the machine's load.)", ""]
+    rate_errors = res.get("rate_errors")
+    if rate_errors:
+        worded = [f"{_level(level, feature.scale)} ms: {n} of {m}"
+                  for level, (n, m) in sorted(rate_errors.items(), key=lambda kv: kv[0]) if m]
+        if worded:
+            lines += ["Of the runs judged `not_converged` at the first command, those whose"
+                      " verdict line names a turn-rate error above the tolerance: "
+                      + "; ".join(worded) + ".", ""]
+    return [*lines, *_osc_lines(res.get("oscillation", []))]
+
+
+def _runs(table: Sequence[Mapping[str, Any]]) -> int:
+    """Samples in a table: its runs and the ones not run."""
+    return sum(int(row["n"]) + int(row["not_run"]) for row in table)
 
 
 def _section(f: Feature, res: Mapping[str, Any]) -> list[str]:
     note = [res["note"], ""] if res.get("note") else []
+    if res.get("load"):  # the outcomes are seeded runs: the load changes only their time
+        note += [f"Measured on: {res['load']} (the outcomes do not depend on it).", ""]
     return [f"## {f.title}", "", *note, *table_lines(res["table"], f), "",
             reading(res["table"], f), "", *_lag_lines(res, f), *_example_lines(f, res["example"])]
 
@@ -383,14 +551,50 @@ def sweep_design(sweep: Any) -> dict[str, float]:
             "window": sweep.spec.classify.window}
 
 
+def _swept(sweep: Any, out: Path, **kw: Any) -> Any:
+    """run_sweep into ``out``, with the machine's 1-minute load average when its samples
+    ran kept beside them (``load.json``; a resumed sweep that runs nothing keeps the
+    earlier one), for the report to say on what load it was measured."""
+    import json
+    import os
+
+    from circnav_phys.sweep import run_sweep
+
+    before = os.getloadavg()[0]
+    run = run_sweep(sweep, out, **kw)
+    if run.ran:
+        (out / "load.json").write_text(json.dumps(
+            {"ran": run.ran, "load_start": before, "load_end": os.getloadavg()[0]}))
+    return run
+
+
+def loads(out: Path, keys: Sequence[str]) -> str:
+    """The load averages recorded for the sweeps ``keys`` under ``out``, in words."""
+    import json
+
+    seen = []
+    for key in keys:
+        path = out / key / "load.json"
+        if path.exists():
+            d = json.loads(path.read_text())
+            seen.append(f"`{key}` {d['load_start']:.1f} to {d['load_end']:.1f}" if
+                        "readings" not in d else  # read by hand while it ran (uptime)
+                        f"`{key}` {min(d['readings']):.1f} to {max(d['readings']):.1f}"
+                        f" ({len(d['readings'])} readings while it ran)")
+        else:
+            seen.append(f"`{key}` not recorded")
+    return ("the 1-minute load average of the shared 2-core machine at the start and end"
+            " of each sweep: " + ", ".join(seen))
+
+
 def run_feature(feature: Feature, out: Path, workers: int | None, figures: bool,
                 samples: int | None = None) -> dict[str, Any]:
-    from circnav_phys.sweep import load_sweep, run_sweep
+    from circnav_phys.sweep import load_sweep
 
     path = SWEEPS / f"beyond_{feature.key}.yaml"
     sweep = load_sweep(path)
-    run = run_sweep(sweep, out / feature.key, workers=workers, figures=figures,
-                    samples=samples)
+    run = _swept(sweep, out / feature.key, workers=workers, figures=figures,
+                 samples=samples)
     if not run.complete:
         raise RuntimeError(f"{path.name}: {run.failure or 'interrupted'}")
     if figures:
@@ -398,19 +602,32 @@ def run_feature(feature: Feature, out: Path, workers: int | None, figures: bool,
         shutil.copyfile(out / feature.key / "basin.png", FIGURES / feature.key / "basin.png")
     ran = [r for r in run.rows if r["outcome"] in RUN_OUTCOMES]
     print(f"  {feature.key}: {len(run.rows)} samples, {len(ran)} runs", file=sys.stderr)
-    controls = {}
+    controls: dict[str, Any] = {}
+    lag: dict[str, Any] = {}
     if feature.key == "turn_lag":
+        from circnav_phys.scenario.model import scenario_from_mapping
+        from circnav_phys.sim.world import simulate
+
+        lag["rate_errors"] = {
+            level: (sum("turn-rate error up to" in r["message"] for r in stuck), len(stuck))
+            for level in sorted({r[f"param:{feature.param}"] for r in run.rows})
+            if (stuck := [r for r in run.rows if r[f"param:{feature.param}"] == level
+                          and r["outcome"] == "not_converged"])}
+        lag["behind"] = heading_behind(simulate, scenario_from_mapping)
+        lag["oscillation"] = lag_oscillation(simulate, scenario_from_mapping)
         for key, param, _, _ in LAG_CONTROLS:
             c_path = SWEEPS / f"beyond_{key}.yaml"
-            c_run = run_sweep(load_sweep(c_path), out / key, workers=workers, figures=False)
+            c_run = _swept(load_sweep(c_path), out / key, workers=workers, figures=False)
             if not c_run.complete:
                 raise RuntimeError(f"{c_path.name}: {c_run.failure or 'interrupted'}")
             controls[key] = {"table": axis_table(c_run.rows, param),
                              "sweep": str(c_path.relative_to(ROOT))}
             print(f"  {key}: {len(c_run.rows)} samples", file=sys.stderr)
+    swept = [feature.key, *(key for key, *_ in LAG_CONTROLS if key in controls)]
     return {"table": axis_table(run.rows, feature.param), "samples": len(run.rows),
+            "load": loads(out, swept),
             "sweep": str(path.relative_to(ROOT)), "design": sweep_design(sweep),
-            "example": run_example(feature, figures), "controls": controls}
+            "example": run_example(feature, figures), "controls": controls, **lag}
 
 
 def run_all(workers: int | None, figures: bool, keep: Path | None,

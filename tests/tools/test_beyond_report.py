@@ -124,7 +124,12 @@ def test_the_lag_section_sets_both_starts_side_by_side_with_the_heading_shift_co
     assert "| turn-rate lag tau (ms) | first command: rate |" in text
     assert "| 5 | 45 % | [26 %, 66 %] | 95 % | [76 %, 99 %] |" in text
     assert "| heading shift, no lag (mrad) | runs |" in text and "| -17.5 | 20 | 18 |" in text
-    assert "converge safely at 90 %" in text and "gives 45 %" in text
+    assert "converge safely at 90 %" in text and "started at the first command 45 %" in text
+    # the conclusion only where the intervals resolve it: 90 % [70 %, 97 %] shifted is not
+    # wholly above 50 % [30 %, 70 %] unshifted with 20 samples a level
+    assert "The control does not resolve it" in text and "helped" not in text
+    # both starts ran the same samples here: no word of a prefix
+    assert "balanced prefix of them" not in text
     # the other axes have no such subsection
     assert text.count("### Where the lag starts") == 1
 
@@ -230,3 +235,65 @@ def test_vary_may_reach_into_what_set_gives(tmp_path):
     sweep.write_text(sweep.read_text().replace("obstacles[0].radius", "obstacles[1].radius"))
     with pytest.raises(SweepError, match=r"obstacles has 1 item\(s\), no \[1\]"):
         load_sweep(sweep)
+
+
+def test_the_lag_from_rests_help_is_concluded_only_where_the_control_resolves_it():
+    results = _results()
+    results["turn_lag"]["table"] = br.axis_table(_rows(
+        {0.0: {"converging": 20, "contact": 20}, 0.005: {"converging": 18, "contact": 22}},
+        "actuation.turn_lag"), "actuation.turn_lag")
+    rest = br.axis_table(_rows({0.0: {"converging": 20, "contact": 20},
+                                0.005: {"converging": 37, "contact": 3}},
+                               "actuation.turn_lag"), "actuation.turn_lag")
+    shift = br.axis_table(_rows({0.0: {"converging": 20, "contact": 20},
+                                 -0.0175: {"converging": 38, "slow_escape": 2}},
+                                "perturb_heading.offset"), "perturb_heading.offset")
+    results["turn_lag"]["controls"] = {"turn_lag_rest": {"table": rest, "sweep": "r.yaml"},
+                                       "turn_lag_shift": {"table": shift, "sweep": "s.yaml"}}
+    text = br.build_report(results)
+    assert 'The lag from rest "helped" by moving the start, not by lagging' in text
+
+
+def test_the_heading_behind_and_oscillation_readings_are_computed_from_their_runs():
+    results = _results()
+    results["turn_lag"].update(
+        controls=_lag_controls(),
+        behind={"tau": 0.005, "t": 0.05, "ids": [1, 2], "shift": [0.0003, -0.0167],
+                "predicted": [0.0175, 0.018]},
+        rate_errors={0.03: (18, 18)},
+        oscillation=[
+            {"tau": 0.025, "dt": 0.001, "leader": "paper", "duration": 20.0,
+             "window": [15.0, 20.0], "p2p": [0.0, 4e-5], "hz": 2.0, "contacts": 0},
+            {"tau": 0.03, "dt": 0.001, "leader": "paper", "duration": 20.0,
+             "window": [15.0, 20.0], "p2p": [0.077, 0.0022], "hz": 10.2, "contacts": 0},
+            {"tau": 0.03, "dt": 0.001, "leader": "constant_turn", "duration": 20.0,
+             "window": [15.0, 20.0], "p2p": [0.0, 7e-5], "hz": 1.2, "contacts": 0},
+            {"tau": 0.02, "dt": 0.0005, "leader": "paper", "duration": 20.0,
+             "window": [15.0, 20.0], "p2p": [0.16, 0.004], "hz": 13.0, "contacts": 0}])
+    text = br.build_report(results)
+    assert "is +0.3, -16.7 mrad (agents 1, 2), against -tau u(0) = -17.5, -18 mrad" in text
+    assert "The followers' headings stay about tau u(0) behind; the leader's own law" in text
+    assert "names a turn-rate error above the tolerance: 30 ms: 18 of 18." in text
+    assert "| 30 | 1 | `paper` | 15-20 | 0.077 | 10.2 | 0.0022 | 0 |" in text
+    assert "settle (every peak-to-peak below 0.001 rad/s) at 25 ms" in text
+    assert "oscillate from 30 ms: the leader's at 10.2 Hz, 0.077 rad/s" in text
+    assert "With the leader on `constant_turn` instead of the paper's leader law, 30 ms" \
+        " does not" in text
+    assert "At dt = 0.5 ms the leader oscillates at 20 of 20 ms" in text
+
+
+def test_the_oscillation_control_measures_the_leaders_turn_rate():
+    """The measurement itself, on 6 s runs: a 40 ms lag from the first command makes the
+    paper leader's turn rate oscillate, none does not; and from rest the followers'
+    headings fall about tau u(0) behind, the leader's come back."""
+    from circnav_phys.scenario.model import scenario_from_mapping
+    from circnav_phys.sim.world import simulate
+
+    lagged, plain = br.lag_oscillation(simulate, scenario_from_mapping,
+                                       [(0.04, 0.001, "paper", 6.0), (0.0, 0.001, "paper", 6.0)])
+    assert lagged["p2p"][0] > 10 * br.OSCILLATING and lagged["hz"] > 3.0
+    assert plain["p2p"][0] < br.OSCILLATING
+    behind = br.heading_behind(simulate, scenario_from_mapping)
+    for shift, predicted in zip(behind["shift"][1:], behind["predicted"][1:], strict=True):
+        assert shift == pytest.approx(-predicted, rel=0.15)
+    assert abs(behind["shift"][0]) < 0.1 * behind["predicted"][0]
