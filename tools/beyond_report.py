@@ -296,8 +296,10 @@ def _osc_lines(runs: Sequence[Mapping[str, Any]]) -> list[str]:
     if fine:
         osc_fine = [f"{o['tau'] * 1000:g}" for o in fine if oscillates(o)]
         tried = ", ".join(f"{o['tau'] * 1000:g}" for o in fine)
-        words.append(f" At dt = {fine[0]['dt'] * 1000:g} ms the leader oscillates at"
-                     f" {', '.join(osc_fine) or 'none'} of {tried} ms"
+        at = ("every level tried" if len(osc_fine) == len(fine) else
+              ", ".join(osc_fine) + " of" if osc_fine else "none of")
+        words.append(f" At dt = {fine[0]['dt'] * 1000:g} ms the leader oscillates at {at}"
+                     f" ({tried} ms)"
                      + (": where it starts depends on the step, so \"about 30 ms\" holds for"
                         " dt = 1 ms only" if osc_fine else "") + ".")
     return [*lines, "", "".join(words), ""]
@@ -577,14 +579,14 @@ def loads(out: Path, keys: Sequence[str]) -> str:
         path = out / key / "load.json"
         if path.exists():
             d = json.loads(path.read_text())
-            seen.append(f"`{key}` {d['load_start']:.1f} to {d['load_end']:.1f}" if
-                        "readings" not in d else  # read by hand while it ran (uptime)
+            seen.append(f"`{key}` {d['load_start']:.1f} at its start, {d['load_end']:.1f} at"
+                        " its end" if "readings" not in d else  # read while it ran (uptime)
                         f"`{key}` {min(d['readings']):.1f} to {max(d['readings']):.1f}"
                         f" ({len(d['readings'])} readings while it ran)")
         else:
             seen.append(f"`{key}` not recorded")
-    return ("the 1-minute load average of the shared 2-core machine at the start and end"
-            " of each sweep: " + ", ".join(seen))
+    return ("the 1-minute load average of the shared 2-core machine during each sweep: "
+            + ", ".join(seen))
 
 
 def run_feature(feature: Feature, out: Path, workers: int | None, figures: bool,

@@ -279,7 +279,7 @@ def test_the_heading_behind_and_oscillation_readings_are_computed_from_their_run
     assert "oscillate from 30 ms: the leader's at 10.2 Hz, 0.077 rad/s" in text
     assert "With the leader on `constant_turn` instead of the paper's leader law, 30 ms" \
         " does not" in text
-    assert "At dt = 0.5 ms the leader oscillates at 20 of 20 ms" in text
+    assert "At dt = 0.5 ms the leader oscillates at every level tried (20 ms)" in text
 
 
 def test_the_oscillation_control_measures_the_leaders_turn_rate():
