@@ -150,6 +150,11 @@ class Result:
         outside = ([f"turn rates commanded from outside (World.step(commands=...): agent(s)"
                     f" {', '.join(map(str, sorted(self.commanded)))} on"
                     f" {self.commanded_steps} step(s))"] if self.commanded else [])
+        regained = sorted({i.agent for i in self.interventions if i.action == "set_gains"})
+        if regained:  # the step's fixed points below are of the scenario's gains
+            outside.append(f"gains changed between steps (World.set_gains: agent(s)"
+                           f" {', '.join(map(str, regained))}; the evidence uses the"
+                           " scenario's gains)")
         out = summary_dict(self.record, version(), self.scenario, outside=outside)
         if self.interventions:  # step-grid times, written as the other ones are
             out["interventions"] = [{**i._asdict(), "t": step_time(i.t, self.record.dt)}

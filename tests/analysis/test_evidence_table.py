@@ -78,6 +78,7 @@ CONFIGS: dict[str, tuple[dict[str, Any], str]] = {
     "any agent under another law": ({"leader": {"law": "gvf_circle", "turn_rate": None}},
                                     "not used: law 'gvf_circle'"),
     "turn rates commanded from outside": ({}, "not used: turn rates commanded from outside"),
+    "gains changed between steps": ({}, "not used: gains changed between steps"),
     "a turn-rate lag": ({"actuation": {"turn_lag": 0.005}}, "approximate: turn-rate lag"),
     "speed noise": ({"actuation": {"speed_noise": 1e-6}}, "approximate: speed noise"),
     "`sensor.period` > 0": ({"sensor": {"period": 0.002}}, "approximate: sensor.period"),
@@ -99,6 +100,14 @@ def _judged(name: str, base: dict[str, Any] | None = None) -> tuple[Any, dict[st
         world = World(data)
         while not world.done:  # the leader commanded its own constant turn
             world.step(100, commands={1: OMEGA})
+        convergence = world.result().summary["convergence"]
+        return convergence["agents"]["2"], convergence
+    if name == "gains changed between steps":
+        world = World(data)
+        world.step(100)
+        world.set_gains(2, kappa=2.5)  # the follower's, from 0.1 s on
+        while not world.done:
+            world.step(100)
         convergence = world.result().summary["convergence"]
         return convergence["agents"]["2"], convergence
     s = scenario_from_mapping(data)
