@@ -42,6 +42,7 @@ def _frame_key(r: RunResult, trail_s: float) -> mk.Key:
     key.line(f"trail (last {trail_s:.3g} s)", color="0.3", lw=0.8)
     if any(math.isfinite(v) for v in r.desired_radius.values()):
         key.disk(mk.DESIRED_KEY, fill=False, ls=":", ec="0.3")
+    mk.undrawn_radii_key(r, key, range(len(r.ids)))
     if (r.out_neighbour >= 0).any():
         key.line("→ out-neighbour", color="black", lw=0.8)
     if mk.moving_target(r):

@@ -110,6 +110,7 @@ def _draw_trajectories(r: RunResult, ax: Axes, key: mk.Key) -> None:
         # one entry for (a)'s circles and (b)'s radii (issue 26 item 14); where the
         # circles are centred is said by the target's entry
         key.disk(mk.DESIRED_KEY, fill=False, ls=":", ec="0.3")
+    mk.undrawn_radii_key(r, key, cols.tolist())
     mk.draw_target(r, ax, key)
     mk.draw_obstacles(r, ax, key)
     if r.contacts:
@@ -144,6 +145,7 @@ def _draw_distance_from_target(r: RunResult, ax: Axes, key: mk.Key) -> None:
                           autolim=False)
         mk.include(ax, np.full(len(pairs), r.t[0] if len(r.t) else 0.0), [p[0] for p in pairs])
         key.line(mk.DESIRED_KEY, color="0.3", ls=":", lw=0.9)
+    mk.undrawn_radii_key(r, key, range(len(r.ids)))
     mk.mark_events(r, ax, key)
     mk.sampling_key(r, key)
     ax.set_xlabel("t (s)")
