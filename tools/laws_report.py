@@ -48,6 +48,20 @@ def _table(name: str, rows: list[dict[str, Any]], samples: int) -> list[str]:
             f" [{_fmt(r['contact_ci95_low'])}, {_fmt(r['contact_ci95_high'])}] |"
             f" {_fmt(r['min_distance_min'], 2)} / {_fmt(r['min_distance_median'], 2)} |"
             f" {others or '-'} |")
+    lines += ["", "| entrant | filter | converged safe, timed | time to converge median /"
+              " max (s) | mean \\|u\\| (rad/s) | mean u^2 (rad^2/s^2) | filter active /"
+              " infeasible / uncertified (% of agent-steps) | uncertified starts |",
+              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        shares = ("-" if r["filter_active_share"] is None else " / ".join(
+            f"{100 * r[f'filter_{k}_share']:.1f}" for k in ("active", "infeasible",
+                                                            "uncertified")))
+        starts = r["filter_uncertified_starts"]
+        lines.append(
+            f"| {r['entrant']} | {r['filter']} | {r['time_to_converge_n']} |"
+            f" {_fmt(r['time_to_converge_median'], 2)} /"
+            f" {_fmt(r['time_to_converge_max'], 2)} | {_fmt(r['effort_mean_abs_u'])} |"
+            f" {_fmt(r['effort_mean_u2'])} | {shares} | {'-' if starts is None else starts} |")
     return [*lines, ""]
 
 

@@ -189,6 +189,9 @@ class WorldArrays:
             np.zeros(0), np.zeros(0))
         self._tau = lag
         self._w_rate = np.zeros(n)
+        # per column, the applied rate's integral of |u| dt (rad), of u^2 dt (rad^2/s)
+        # and the time present (s): the turn-rate effort (RunResult.effort)
+        self._effort = np.zeros((n, 3))
         self._u_cmd = self.u if not (lag > 0).any() else np.zeros(n)
         self._speed_sd = noise
         self._noisy = np.flatnonzero(noise > 0).astype(np.int64)
@@ -272,6 +275,7 @@ class WorldArrays:
             ob_start=self._ob_start, ob_pts=self._ob_pts, ob_rad=self._ob_rad,
             ob_box=self._ob_box, oclose=self._oclose, saf_cfg=self._saf_cfg,
             obs_at=self._obs_at, s_nbr=self._s_nbr, saf_acc=self._saf_acc,
+            effort=self._effort,
             scalars=self._scalars,
             flags=self._flags)
         self._st = kstate.new_state(*(arrays[name] for name in kstate.FIELDS))

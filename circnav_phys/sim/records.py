@@ -23,8 +23,8 @@ import numpy.typing as npt
 from ..scenario.obstacles import ObstacleGeometry
 from .contacts import Contact
 
-__all__ = ["AgentObjective", "MonitorEvent", "RunResult", "Switch", "Verdict", "step_time",
-           "target_track", "verdict"]
+__all__ = ["AgentObjective", "Effort", "MonitorEvent", "RunResult", "Switch", "Verdict",
+           "step_time", "target_track", "verdict"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -56,6 +56,19 @@ class Switch(NamedTuple):
     """Previous out-neighbour (None: none)."""
     new: int | None
     """New out-neighbour (None: none)."""
+
+
+class Effort(NamedTuple):
+    """One agent's turn-rate effort over the run: the applied turn rate u (after the
+    turn-rate limit, the safety filter and the lag) integrated over every step it was
+    present (exact: u is constant over each step)."""
+
+    abs_u: float
+    """Integral of |u| dt (rad): the total heading change commanded."""
+    u_squared: float
+    """Integral of u^2 dt (rad^2/s)."""
+    time: float
+    """Time present (s)."""
 
 
 class AgentObjective(NamedTuple):
@@ -153,6 +166,9 @@ class RunResult:
     """The paper's formation radius per agent id (leaders' R_l, followers' v_i / |omega|
     of their path's leader), whatever the objective: where the paper's law takes a pair
     (the judgement's pair evidence). Empty: ``desired_radius``."""
+    effort: Mapping[int, Effort] = field(default_factory=dict)
+    """Each agent's turn-rate effort over the whole run, by id (every step, not only the
+    recorded ones); empty from a producer that did not measure it (a loaded result)."""
 
 
 class Verdict(NamedTuple):

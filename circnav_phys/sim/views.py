@@ -20,7 +20,7 @@ from ..scenario.target import is_moving, pack_target, target_start, target_state
 from ._kernels import graph as kgraph
 from ._kernels import safety as ksafety
 from ._kernels import state as kstate
-from .records import AgentObjective, RunResult, step_time
+from .records import AgentObjective, Effort, RunResult, step_time
 from .topology import Graph
 
 if TYPE_CHECKING:
@@ -108,6 +108,7 @@ class WorldViews:
     _held: np.ndarray
     _saf_cfg: np.ndarray
     _saf_acc: np.ndarray
+    _effort: np.ndarray
     _use_j: np.ndarray
     _use_held: np.ndarray
     _u_cmd: np.ndarray
@@ -313,6 +314,8 @@ class WorldViews:
             turn_limit_binds=self.turn_limit_binds, dt=s.dt, tail=self.tail(final),
             target_path=self._target_path(rec.t[:n]), obstacles=self.obstacles,
             safety=self.safety_record(), objectives=objectives, formation_radius=radii,
+            effort={int(aid): Effort(*map(float, self._effort[c]))
+                    for c, aid in enumerate(self.ids.tolist())},
         )
 
     def safety_record(self) -> dict[str, Any]:

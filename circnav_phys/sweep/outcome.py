@@ -29,12 +29,21 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..scenario.model import ScenarioError, scenario_from_mapping
 from .spec import Classify
 
-__all__ = ["classify", "convergence_columns", "final_errors", "run_sample"]
+if TYPE_CHECKING:
+    from ..analysis.convergence import Tolerances
+    from ..sim.records import RunResult
+
+__all__ = ["EXTRA_COLUMNS", "classify", "convergence_columns", "effort_columns",
+           "final_errors", "run_sample"]
+
+#: Columns issue 25's comparison reads (:func:`effort_columns`), None where not measured.
+EXTRA_COLUMNS = ("time_to_converge", "effort_mean_abs_u", "effort_mean_u2", "filter_steps",
+                 "filter_active_steps", "filter_infeasible_steps", "filter_uncertified_steps")
 
 
 #: The convergence verdict of a completed run without contact -> the sweep outcome.
@@ -86,6 +95,24 @@ def convergence_columns(convergence: Mapping[str, Any]) -> dict[str, Any]:
     }
 
 
+def effort_columns(result: RunResult, summary: Mapping[str, Any], tail: float,
+                   tolerances: Tolerances, outcome: str) -> dict[str, Any]:
+    """``time_to_converge`` (s; a ``converged_safe`` run whose tail covers it, else None),
+    ``effort_mean_abs_u`` (rad/s) and ``effort_mean_u2`` (rad^2/s^2) per agent-second
+    (:mod:`circnav_phys.analysis.settling`), and the safety filter's agent-step counts
+    (``summary.json`` ``safety``; None without a filter)."""
+    from ..analysis.settling import mean_effort, time_to_converge
+
+    abs_u, u2 = mean_effort(result)
+    safety = summary.get("safety") or {}
+    return {
+        "time_to_converge": time_to_converge(result, tolerances, tail)
+        if outcome == "converged_safe" else None,
+        "effort_mean_abs_u": abs_u, "effort_mean_u2": u2,
+        **{f"filter_{k}": safety.get(k) for k in
+           ("steps", "active_steps", "infeasible_steps", "uncertified_steps")}}
+
+
 def final_errors(summary: Mapping[str, Any]) -> tuple[float, float]:
     """Largest |final radius error| (m) and follower |turn-rate error| (rad/s); NaN
     (never within tolerance) where one is undefined for a present agent."""
@@ -117,7 +144,7 @@ def run_sample(job: Mapping[str, Any]) -> dict[str, Any]:
                 "max_turn_rate_error", "duration_simulated", "singular_A_threshold",
                 "convergence", "window_start", "first_singular_time",
                 "min_margin_over_boundary", "min_A_over_A_star", "configuration",
-                "certified_start"):
+                "certified_start", *EXTRA_COLUMNS):
         row[key] = None
     row["seed"] = job["scenario"].get("seed")
     try:
@@ -158,6 +185,8 @@ def run_sample(job: Mapping[str, Any]) -> dict[str, Any]:
         row["certified_start"] = (summary.get("safety") or {}).get("certified_start")
         row["max_radius_error"] = worst_r if math.isfinite(worst_r) else None
         row["max_turn_rate_error"] = worst_u if math.isfinite(worst_u) else None
+        row.update(effort_columns(result, summary, scenario.recording.tail,
+                                  thresholds.tolerances(), row["outcome"]))
     except Exception as exc:  # noqa: BLE001 - a failing sample is an outcome, not a crash
         row["outcome"] = "error"
         row["message"] = f"{type(exc).__name__}: {exc}"

@@ -4,6 +4,8 @@
 # from the followers' reaction to each leader law (the followers are the paper's in all).
 # cyclic_pursuit is not an entrant: it needs the pursuit cycle i -> i+1, which Case 1's
 # nearest-neighbour graph is not (docs/laws.md). 56 samples: two per cell of the design.
+# Each entrant runs once more with the collision-cone barrier filter (docs/safety.md) around
+# every agent's law, its default settings: the rows paper+cbf, gvf_circle+cbf, lgvf+cbf.
 description: Case 1 admissible basin, leader law swapped (paper, gvf_circle, lgvf)
 sweep: ../sweeps/case1_basin.yaml
 samples: 56
@@ -15,3 +17,5 @@ entrants:
   - name: lgvf
     description: the Lyapunov guidance vector field for the leader
     set: {"agents[0].law": lgvf}
+safety:
+  - {filter: cbf}

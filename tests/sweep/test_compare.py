@@ -109,3 +109,43 @@ def test_the_paper_entrant_is_the_plain_sweep_sample_for_sample(tmp_path):
 
     assert strip(runs["paper"].rows) == strip(plain.rows)
     assert strip(runs["gvf_circle"].rows) != strip(plain.rows)  # the override did act
+
+
+def test_each_entrant_also_runs_with_each_safety_filter_as_a_row_of_its_own(tmp_path):
+    path = _files(tmp_path, TWO, samples=2)
+    data = yaml.safe_load(path.read_text())
+    data["safety"] = [{"filter": "cbf"}, {"filter": "cbf", "name": "cbf_fast", "rate": 5.0}]
+    path.write_text(yaml.safe_dump(data))
+    spec, loaded = load_compare(path, tmp_path / "inputs")
+    assert list(loaded) == ["paper", "gvf_circle", "paper+cbf", "gvf_circle+cbf",
+                            "paper+cbf_fast", "gvf_circle+cbf_fast"]
+    s = sample_scenario(loaded["gvf_circle+cbf_fast"], 1)
+    assert s["safety"] == {"filter": "cbf", "rate": 5.0}
+    assert s["agents"][0]["law"] == "gvf_circle"  # the entrant's own overrides kept
+    assert "safety" not in sample_scenario(loaded["gvf_circle"], 1)
+    table, runs = run_compare(path, tmp_path / "out", workers=1, figures=True)
+    by = {r["entrant"]: r for r in table}
+    assert [by[n]["filter"] for n in loaded] == ["-", "-", "cbf", "cbf", "cbf_fast",
+                                                 "cbf_fast"]
+    for name in ("paper", "gvf_circle"):
+        assert by[name]["filter_agent_steps"] == 0 and by[name]["filter_active_share"] is None
+        rows = runs[f"{name}+cbf"].rows
+        steps = sum(r["filter_steps"] for r in rows)
+        assert by[f"{name}+cbf"]["filter_agent_steps"] == steps > 0
+        assert by[f"{name}+cbf"]["filter_active_share"] == pytest.approx(
+            sum(r["filter_active_steps"] for r in rows) / steps)
+    assert json.loads((tmp_path / "out" / "compare.json").read_text())["safety"][1] == {
+        "filter": "cbf", "name": "cbf_fast", "rate": 5.0}
+
+
+def test_a_safety_entry_that_filters_nothing_or_names_rows_twice_is_refused(tmp_path):
+    path = _files(tmp_path, TWO)
+    data = yaml.safe_load(path.read_text())
+    for safety, message in (([{"filter": "none"}], r"safety\[0\]\.filter.*none"),
+                            ([{"filter": "cbf"}, {"filter": "cbf", "rate": 2.0}],
+                             "name their rows alike"),
+                            ([{"filter": "cbf", "rat": 2.0}], r"safety\[0\]\.rat: unknown key")):
+        data["safety"] = safety
+        path.write_text(yaml.safe_dump(data))
+        with pytest.raises(SweepError, match=message):
+            load_compare(path, tmp_path / "inputs")

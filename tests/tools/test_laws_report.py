@@ -25,6 +25,18 @@ def test_the_table_shows_the_rows_counts_and_wilson_intervals():
     text = "\n".join(_tool()._table("x.yaml", rows, 3))
     assert "| a | 2 | 1 | [0.095, 0.905] | 1 | [0.095, 0.905] | 1.00 / 4.00 |" in text
     assert "contact 1" in text  # the other outcomes are listed
+    assert "| a | - | 0 | - / - | - | - | - | - |" in text  # nothing measured: dashes
+
+
+def test_the_second_table_shows_time_effort_and_the_filter_shares():
+    row = {**_row("converged_safe", 0, 7.0), "time_to_converge": 2.5,
+           "effort_mean_abs_u": 0.5, "effort_mean_u2": 0.25, "filter_steps": 200,
+           "filter_active_steps": 50, "filter_infeasible_steps": 2,
+           "filter_uncertified_steps": 1, "certified_start": False}
+    rows = compare_rows({"a+cbf": [row]}, {"a+cbf": "cbf"})
+    text = "\n".join(_tool()._table("x.yaml", rows, 1))
+    assert ("| a+cbf | cbf | 1 | 2.50 / 2.50 | 0.500 | 0.250 | 25.0 / 1.0 / 0.5 | 1 |"
+            in text)
 
 
 def test_only_the_marked_section_is_replaced_and_missing_markers_are_an_error():

@@ -34,6 +34,19 @@ def actuate(row_col: np.ndarray, speed: np.ndarray, gamma: np.ndarray, u: np.nda
 
 
 @jit
+def accumulate_effort(u: np.ndarray, present: np.ndarray, dt: float,
+                      effort: np.ndarray) -> None:
+    """The step's share of each present agent's turn-rate effort: ``effort[c]`` holds
+    the integral of |u| dt (rad), of u^2 dt (rad^2/s) and the time present (s), exact
+    for the piecewise-constant command of explicit Euler."""
+    for c in range(u.shape[0]):
+        if present[c]:
+            effort[c, 0] += abs(u[c]) * dt
+            effort[c, 1] += u[c] * u[c] * dt
+            effort[c, 2] += dt
+
+
+@jit
 def read_positions(row_col: np.ndarray, flat: np.ndarray, pos: np.ndarray,
                    before: np.ndarray, live: np.ndarray, after: np.ndarray) -> int:
     """pymunk's positions (``flat``: x, y per row) into ``pos`` by column; ``before`` /

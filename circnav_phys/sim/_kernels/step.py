@@ -19,7 +19,7 @@ from .contacts import swept
 from .delays import leader_inputs, pull, push
 from .graph import commit_sample
 from .laws import guide
-from .motion import actuate, read_positions, record
+from .motion import accumulate_effort, actuate, read_positions, record
 from .obstacles import swept_all
 from .safety import N_HEADING, N_RATE, N_SPEED, filter_command
 from .sensing import sense_ideal, sense_raycast
@@ -202,13 +202,14 @@ def filter_phase(st: Any, c: int, value: float) -> tuple[float, int]:
 def actuate_phase(st: Any) -> None:
     """After the laws: a sample's fresh readings into the delay ring (with a delay); then
     velocities for pymunk's bodies from the headings (at the step's speeds), and the
-    headings advance."""
+    headings advance; each agent's effort adds the step's turn rate."""
     flags = st.flags
     if flags[F_DELAY] > 0 and flags[F_SAMPLED] == 1:
         flags[F_DL_COUNT] = push(flags[F_STEP], flags[F_DL_COUNT], st.dl_step, st.held_j,
                                  st.held, st.e2_bar, st.u, st.dl_j, st.dl_held, st.dl_e2,
                                  st.dl_u)
     actuate(st.row_col, st.v_act, st.gamma, st.u, st.present, st.scalars[S_DT], st.vel)
+    accumulate_effort(st.u, st.present, st.scalars[S_DT], st.effort)
 
 
 @jit
