@@ -193,7 +193,7 @@ def compare_rows(runs: Mapping[str, Sequence[Mapping[str, Any]]],
     """One row per entrant (``filters``: the safety filter each ran with, ``-`` for none):
     among the samples that ran, safe convergence and contact with their 95 % Wilson
     intervals, how the runs ended and the closest approach; ``time_to_converge`` median
-    and max (s) over the converged-safe runs that have one; the turn-rate effort, the
+    and max (s) over the converging runs that have one; the turn-rate effort, the
     mean over the runs of each run's mean |u| (rad/s) and u^2 (rad^2/s^2) per
     agent-second; and the filter's shares of the filtered agent-steps, pooled over the
     runs (active: the filter changed the command; infeasible: no command within the
@@ -207,7 +207,7 @@ def compare_rows(runs: Mapping[str, Sequence[Mapping[str, Any]]],
         lo, hi = wilson(k_contact, len(ran))
         dist = _finite([r.get("min_distance") for r in ran])
         settle = _finite([r.get("time_to_converge") for r in ran
-                          if r["outcome"] == "converged_safe"])
+                          if r["outcome"] == "converging"])
         abs_u = _finite([r.get("effort_mean_abs_u") for r in ran])
         u2 = _finite([r.get("effort_mean_u2") for r in ran])
         steps = sum(r.get("filter_steps") or 0 for r in ran)
@@ -216,7 +216,7 @@ def compare_rows(runs: Mapping[str, Sequence[Mapping[str, Any]]],
         table.append({
             "entrant": name, "filter": (filters or {}).get(name, "-"), "n": ok["n"],
             "not_run": ok["not_run"],
-            "converged_safe": ok["converged_safe"], "safe_rate": ok["rate"],
+            "converging": ok["converging"], "safe_rate": ok["rate"],
             "safe_ci95_low": ok["ci95"][0], "safe_ci95_high": ok["ci95"][1],
             "with_contact": k_contact,
             "contact_rate": k_contact / len(ran) if ran else None,

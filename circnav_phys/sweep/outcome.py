@@ -21,7 +21,7 @@ the convergence verdicts are :func:`circnav_phys.analysis.convergence.judge`'s o
 - ``not_judged``: no contact, ran to the end, and judged on safety only: some agent's
   law states no objective and the scenario gives it no ``desired_radius`` (issue 21), so
   nothing says what it should converge to; a run, never a success;
-- ``converged_safe``: no contact, and every agent converging by all of those tests.
+- ``converging``: no contact, and every agent converging by all of those tests.
 """
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ EXTRA_COLUMNS = ("time_to_converge", "effort_mean_abs_u", "effort_mean_u2", "fil
 
 
 #: The convergence verdict of a completed run without contact -> the sweep outcome.
-_BY_VERDICT = {"converging": "converged_safe", "singular_passage": "singular_passage",
+_BY_VERDICT = {"converging": "converging", "singular_passage": "singular_passage",
                "slow_escape": "slow_escape", "not_converged": "not_converged",
                "not_judged": "not_converged"}
 
@@ -66,7 +66,7 @@ def classify(summary: Mapping[str, Any]) -> tuple[str, str]:
     outcome = _BY_VERDICT.get(convergence["verdict"], "error")
     if convergence["verdict"] == "not_judged" and convergence.get("safety_only"):
         outcome = "not_judged"
-    return outcome, "" if outcome == "converged_safe" else convergence["text"]
+    return outcome, "" if outcome == "converging" else convergence["text"]
 
 
 def convergence_columns(convergence: Mapping[str, Any]) -> dict[str, Any]:
@@ -97,7 +97,7 @@ def convergence_columns(convergence: Mapping[str, Any]) -> dict[str, Any]:
 
 def effort_columns(result: RunResult, summary: Mapping[str, Any], tail: float,
                    tolerances: Tolerances, outcome: str) -> dict[str, Any]:
-    """``time_to_converge`` (s; a ``converged_safe`` run whose tail covers it, else None),
+    """``time_to_converge`` (s; a ``converging`` run whose tail covers it, else None),
     ``effort_mean_abs_u`` (rad/s) and ``effort_mean_u2`` (rad^2/s^2) per agent-second
     (:mod:`circnav_phys.analysis.settling`), and the safety filter's agent-step counts
     (``summary.json`` ``safety``; None without a filter)."""
@@ -107,7 +107,7 @@ def effort_columns(result: RunResult, summary: Mapping[str, Any], tail: float,
     safety = summary.get("safety") or {}
     return {
         "time_to_converge": time_to_converge(result, tolerances, tail)
-        if outcome == "converged_safe" else None,
+        if outcome == "converging" else None,
         "effort_mean_abs_u": abs_u, "effort_mean_u2": u2,
         **{f"filter_{k}": safety.get(k) for k in
            ("steps", "active_steps", "infeasible_steps", "uncertified_steps")}}

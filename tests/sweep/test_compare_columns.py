@@ -72,7 +72,7 @@ def test_time_to_converge_agrees_with_the_full_trajectory_and_needs_the_whole_ta
     assert time_to_converge(r, tol, 5.0) is None  # a 5 s tail does not reach t = 0
     s["recording"] = {"tail": 5.0}
     short = run_sample(_job(s, radius_tolerance=0.05, turn_rate_tolerance=0.02))
-    assert short["outcome"] == "converged_safe" and short["time_to_converge"] is None
+    assert short["outcome"] == "converging" and short["time_to_converge"] is None
     s["recording"] = {"tail": 1e12}
     row = run_sample(_job(s, radius_tolerance=0.05, turn_rate_tolerance=0.02))
     assert row["time_to_converge"] == pytest.approx(t_star)
@@ -106,15 +106,15 @@ def _row(outcome: str, **kw: Any) -> dict[str, Any]:
 
 
 def test_compare_rows_aggregates_the_columns_as_stated():
-    rows = [_row("converged_safe", time_to_converge=2.0, effort_mean_abs_u=1.0,
+    rows = [_row("converging", time_to_converge=2.0, effort_mean_abs_u=1.0,
                  effort_mean_u2=2.0, filter_steps=100, filter_active_steps=10,
                  filter_infeasible_steps=0, filter_uncertified_steps=5,
                  certified_start=True),
-            _row("converged_safe", time_to_converge=4.0, effort_mean_abs_u=3.0,
+            _row("converging", time_to_converge=4.0, effort_mean_abs_u=3.0,
                  effort_mean_u2=10.0, filter_steps=300, filter_active_steps=30,
                  filter_infeasible_steps=4, filter_uncertified_steps=0,
                  certified_start=False),
-            _row("converged_safe", time_to_converge=9.0, effort_mean_abs_u=2.0,
+            _row("converging", time_to_converge=9.0, effort_mean_abs_u=2.0,
                  effort_mean_u2=3.0, filter_steps=100, filter_active_steps=0,
                  filter_infeasible_steps=0, filter_uncertified_steps=0,
                  certified_start=True),
@@ -135,7 +135,7 @@ def test_compare_rows_aggregates_the_columns_as_stated():
     assert row["filter_infeasible_share"] == pytest.approx(10 / 1000)
     assert row["filter_uncertified_share"] == pytest.approx(20 / 1000)
     assert row["filter_uncertified_starts"] == 2
-    (plain,) = compare_rows({"a": [_row("converged_safe", effort_mean_abs_u=1.0)]})
+    (plain,) = compare_rows({"a": [_row("converging", effort_mean_abs_u=1.0)]})
     assert plain["filter"] == "-" and plain["filter_active_share"] is None
     assert plain["filter_uncertified_starts"] is None
     assert plain["time_to_converge_median"] is None and plain["time_to_converge_n"] == 0

@@ -20,7 +20,7 @@ def _row(outcome: str, contacts: int, d: float) -> dict[str, Any]:
 
 
 def test_the_table_shows_the_rows_counts_and_wilson_intervals():
-    rows = compare_rows({"a": [_row("converged_safe", 0, 7.0), _row("contact", 2, 1.0),
+    rows = compare_rows({"a": [_row("converging", 0, 7.0), _row("contact", 2, 1.0),
                                _row("invalid", 0, None)]})
     text = "\n".join(_tool()._table("x.yaml", rows, 3))
     assert "| a | 2 | 1 | [0.095, 0.905] | 1 | [0.095, 0.905] | 1.00 / 4.00 |" in text
@@ -29,7 +29,7 @@ def test_the_table_shows_the_rows_counts_and_wilson_intervals():
 
 
 def test_the_second_table_shows_time_effort_and_the_filter_shares():
-    row = {**_row("converged_safe", 0, 7.0), "time_to_converge": 2.5,
+    row = {**_row("converging", 0, 7.0), "time_to_converge": 2.5,
            "effort_mean_abs_u": 0.5, "effort_mean_u2": 0.25, "filter_steps": 200,
            "filter_active_steps": 50, "filter_infeasible_steps": 2,
            "filter_uncertified_steps": 1, "certified_start": False}
