@@ -25,6 +25,7 @@ from ._kernels import graph as kgraph
 from ._kernels import laws as klaws
 from ._kernels import safety as ksafety
 from ._kernels import state as kstate
+from .commands import TWIN_LAWS
 from .contacts import _BRUTE_FORCE_MAX
 from .monitors import KINDS
 from .sensor import DENSE_MAX, Sensing
@@ -73,6 +74,10 @@ class WorldArrays:
         self._python: dict[int, LawSpec] = {c: LAWS[a.law] for c, a in enumerate(self.agents)
                                              if self._law[c] == klaws.LAW_PYTHON}
         self._python_at: list[int] = []  # their positions in the evaluation order
+        # ... of which the built-in laws with a compiled twin (commands.py), by column
+        self._twins: dict[int, str] = {c: spec.name for c, spec in self._python.items()
+                                       if spec.source == "built-in"
+                                       and spec.name in TWIN_LAWS}
         self._role = np.array([klaws.ROLE_LEADER if r == "leader" else klaws.ROLE_FOLLOWER
                                for r in self.roles], dtype=np.int64)
         self._lead = np.full((n, 7), np.nan)  # k_r, alpha, k_phi, beta, w_limit, R_l, sigma

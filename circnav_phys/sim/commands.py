@@ -19,6 +19,7 @@ import numpy as np
 from ..laws.registry import Command, LawParams, LawSpec, SelfState
 from ..validation import exception_text, short
 from ._kernels import laws as klaws
+from ._kernels import published as kpublished
 from ._kernels import state as kstate
 from ._kernels import step as kstep
 from .records import _Stop
@@ -27,7 +28,7 @@ if TYPE_CHECKING:
     from ..laws.registry import Neighbour
     from ..scenario.model import Agent
 
-__all__ = ["WorldCommands"]
+__all__ = ["TWIN_LAWS", "WorldCommands"]
 
 
 class WorldCommands:
@@ -47,6 +48,7 @@ class WorldCommands:
     sigma: list[int]
     radius: dict[int, float]
     _python: dict[int, LawSpec]
+    _twins: dict[int, str]
     _flags: np.ndarray
     _scalars: np.ndarray
     _held_j: np.ndarray
@@ -103,6 +105,13 @@ class WorldCommands:
                            self.sigma[c] if a.role == "leader" else self.follower_sigma(aid),
                            self.radius.get(a.id), self.gains[c], a.turn_rate,
                            None if math.isnan(e2) else float(e2))
+        twin = self._twins.get(c)
+        if twin is not None:  # a built-in law's compiled twin (_kernels/published.py)
+            value = _twin_command(twin, me, seen, params)
+            if not math.isfinite(value):
+                self._stop_nonfinite_command(c, value)
+            self._command(c, value)
+            return
         # The time limit is judged when the call returns: Python cannot end a call
         # portably, so a law that never returns is not cut short (docs/api.md).
         began = time.perf_counter()
@@ -179,6 +188,27 @@ class WorldCommands:
     def _law_at(self, c: int) -> str:
         """Which law, agent and time, for a law's failure (_python_law)."""
         return f"law {self.agents[c].law!r} of agent {int(self.ids[c])} at t = {self.t:.6g} s"
+
+
+#: The built-in laws evaluated by a compiled twin instead of their readable function.
+TWIN_LAWS = ("gvf_circle", "lgvf", "cyclic_pursuit")
+
+
+def _twin_command(law: str, me: SelfState, seen: Neighbour | None, p: LawParams) -> float:
+    """What built-in ``law``'s function (laws/builtin.py) returns, from its compiled twin:
+    the same arguments, the same rule where there is no prey (hold the last rate)."""
+    g: Any = p.gains
+    if law == "gvf_circle":
+        assert p.radius is not None
+        return float(kpublished.gvf_u(me.x, me.y, me.gamma, me.speed, p.target[0],
+                                      p.target[1], p.radius, float(p.sigma), g.k_e, g.k_n))
+    if law == "lgvf":
+        assert p.radius is not None
+        return float(kpublished.lgvf_u(me.x, me.y, me.gamma, me.speed, p.target[0],
+                                       p.target[1], p.radius, float(p.sigma), g.k_theta))
+    if seen is None:  # cyclic_pursuit without a prey: hold, as _cyclic_pursuit does
+        return me.last_u
+    return float(kpublished.pursuit_u(me.gamma, seen.bearing, g.k))
 
 
 def _signal_may_raise() -> bool:

@@ -5,7 +5,10 @@ The paper's laws stay readable in :mod:`circnav_phys.laws.leader` and
 graph rules in :mod:`circnav_phys.sim.topology` and the swept contact test in
 :mod:`circnav_phys.sim.contacts`; the modules here do the same maths on plain arrays for all
 agents at once (no scenario objects inside), and the tests compare each against its
-readable twin on random states.
+readable twin on random states. ``published.py`` twins the other published laws
+(:mod:`circnav_phys.laws.gvf_circle`, :mod:`~circnav_phys.laws.lgvf`,
+:mod:`~circnav_phys.laws.cyclic_pursuit`) one agent at a time, for the world's
+Python-law path.
 
 Kernels are compiled on first use and cached on disk (``cache=True``: next to the
 sources, or in numba's user cache directory when the package directory is read-only),
