@@ -5,7 +5,8 @@
 :mod:`.equilibrium` and :mod:`.step_equilibrium` compute the follower pairs' formations of
 the continuous law and of the simulated Euler step, :mod:`.delayed_equilibrium` those of
 the step with a sensing delay, and :mod:`.boundary` says which of them describes a
-scenario's step; :mod:`.convergence` judges a finished run.
+scenario's step; :mod:`.convergence` judges a finished run, and :mod:`.settling` measures
+its time to converge and turn-rate effort (``circnav compare``).
 
 May import the simulation (a check runs the world for its t = 0 state), the scenario and
 the laws; never the results, figures, sweeps or the CLI.
