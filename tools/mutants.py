@@ -394,6 +394,20 @@ MUTANTS: tuple[Mutant, ...] = (
            "    return n * speed / (k * math.pi * d)", "    return n * speed / (k * d)",
            ("tests/laws/test_published_laws.py",),
            "the {n/d} polygon's radius n v / (k pi d) without pi"),
+    # ---- issue 25: the published laws' compiled twins, compare's effort and settling
+    Mutant("twin_gvf_direction_sign", "circnav_phys/sim/_kernels/published.py",
+           "    s = -sigma\n", "    s = sigma\n",
+           ("tests/sim/test_published_kernels.py",),
+           "the compiled gvf_circle twin circulates against sigma"),
+    Mutant("effort_u2_as_abs", "circnav_phys/sim/_kernels/motion.py",
+           "            effort[c, 1] += u[c] * u[c] * dt\n",
+           "            effort[c, 1] += abs(u[c]) * dt\n",
+           ("tests/sweep/test_compare_columns.py",),
+           "the effort's integral of u^2 dt is the integral of |u| dt"),
+    Mutant("settling_at_the_last_violation", "circnav_phys/analysis/settling.py",
+           "t[outside[-1] + 1]", "t[outside[-1]]",
+           ("tests/sweep/test_compare_columns.py",),
+           "time to converge is the last sample outside the tolerance, not the one after"),
 )
 
 
