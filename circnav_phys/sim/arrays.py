@@ -25,6 +25,7 @@ from ._kernels import graph as kgraph
 from ._kernels import laws as klaws
 from ._kernels import safety as ksafety
 from ._kernels import state as kstate
+from .commands import TWIN_LAWS
 from .contacts import _BRUTE_FORCE_MAX
 from .monitors import KINDS
 from .sensor import DENSE_MAX, Sensing
@@ -73,6 +74,10 @@ class WorldArrays:
         self._python: dict[int, LawSpec] = {c: LAWS[a.law] for c, a in enumerate(self.agents)
                                              if self._law[c] == klaws.LAW_PYTHON}
         self._python_at: list[int] = []  # their positions in the evaluation order
+        # ... of which the built-in laws with a compiled twin (commands.py), by column
+        self._twins: dict[int, str] = {c: spec.name for c, spec in self._python.items()
+                                       if spec.source == "built-in"
+                                       and spec.name in TWIN_LAWS}
         self._role = np.array([klaws.ROLE_LEADER if r == "leader" else klaws.ROLE_FOLLOWER
                                for r in self.roles], dtype=np.int64)
         self._lead = np.full((n, 7), np.nan)  # k_r, alpha, k_phi, beta, w_limit, R_l, sigma
@@ -189,6 +194,9 @@ class WorldArrays:
             np.zeros(0), np.zeros(0))
         self._tau = lag
         self._w_rate = np.zeros(n)
+        # per column, the applied rate's integral of |u| dt (rad), of u^2 dt (rad^2/s)
+        # and the time present (s): the turn-rate effort (RunResult.effort)
+        self._effort = np.zeros((n, 3))
         self._u_cmd = self.u if not (lag > 0).any() else np.zeros(n)
         self._speed_sd = noise
         self._noisy = np.flatnonzero(noise > 0).astype(np.int64)
@@ -272,6 +280,7 @@ class WorldArrays:
             ob_start=self._ob_start, ob_pts=self._ob_pts, ob_rad=self._ob_rad,
             ob_box=self._ob_box, oclose=self._oclose, saf_cfg=self._saf_cfg,
             obs_at=self._obs_at, s_nbr=self._s_nbr, saf_acc=self._saf_acc,
+            effort=self._effort,
             scalars=self._scalars,
             flags=self._flags)
         self._st = kstate.new_state(*(arrays[name] for name in kstate.FIELDS))
