@@ -10,9 +10,11 @@ from __future__ import annotations
 
 import difflib
 import re
+import sys
 import types
 import typing
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated, Any, NamedTuple
 
@@ -175,8 +177,36 @@ for _loader in (StrictLoader, _FastLoader):
     )
 
 
+#: Python frames a document's parse may use beyond the caller's (the readers construct
+#: nested nodes recursively, a few frames a level). A choice: about 800 levels, far
+#: beyond any scenario's ~10, and the same whatever the interpreter's recursion limit
+#: (hypothesis, for one, raises it while its tests run: a 10,000-level document then
+#: parsed, deterministically refused only with this bound).
+PARSE_FRAMES = 2_500
+
+
+@contextmanager
+def _bounded_stack(frames: int = PARSE_FRAMES) -> Iterator[None]:
+    """The recursion limit set to the current depth plus ``frames`` while parsing."""
+    depth, frame = 0, sys._getframe()
+    while frame is not None:
+        depth, frame = depth + 1, frame.f_back  # type: ignore[assignment]
+    old = sys.getrecursionlimit()
+    sys.setrecursionlimit(depth + frames)
+    try:
+        yield
+    finally:
+        sys.setrecursionlimit(old)
+
+
 def read_yaml(text: str, source: str, error: type[InputError] = InputError) -> object:
-    """Parse YAML ``text``; any problem raises ``error`` with line and column."""
+    """Parse YAML ``text``; any problem raises ``error`` with line and column. A document
+    nested deeper than :data:`PARSE_FRAMES` allows is refused as nested too deeply."""
+    with _bounded_stack():
+        return _read_yaml(text, source, error)
+
+
+def _read_yaml(text: str, source: str, error: type[InputError]) -> object:
     if _FastLoader is not None:
         try:
             return yaml.load(text, Loader=_FastLoader)  # noqa: S506 - a CSafeLoader subclass

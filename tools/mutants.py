@@ -471,6 +471,13 @@ MUTANTS: tuple[Mutant, ...] = (
            "t[outside[-1] + 1]", "t[outside[-1]]",
            ("tests/sweep/test_compare_columns.py",),
            "time to converge is the last sample outside the tolerance, not the one after"),
+    # ---- the YAML reader's own stack bound (found by the full test run: hypothesis
+    # raises the recursion limit, and a 10,000-level document then parsed)
+    Mutant("yaml_depth_follows_the_recursion_limit", "circnav_phys/validation.py",
+           "    sys.setrecursionlimit(depth + frames)\n",
+           "    sys.setrecursionlimit(max(old, depth + frames))\n",
+           ("tests/scenario/test_fuzz.py::test_nesting_is_refused_whatever_the_recursion_limit",),
+           "the reader's nesting bound is the interpreter's recursion limit, which callers raise"),
 )
 
 

@@ -304,6 +304,22 @@ def test_ten_thousand_nested_levels_are_one_error_not_a_recursion_traceback(text
     assert exc.issues == [("", "invalid YAML: document nested too deeply")]
 
 
+def test_nesting_is_refused_whatever_the_recursion_limit():
+    """hypothesis raises the interpreter's recursion limit while its tests run, and the
+    10,000-level documents above then parsed (three failures in a full test run): the
+    reader bounds its own stack. The control: a shallow document still reads."""
+    old = sys.getrecursionlimit()
+    sys.setrecursionlimit(200_000)
+    try:
+        exc = check_property("[" * 10_000 + "]" * 10_000)
+        assert sys.getrecursionlimit() == 200_000  # the caller's limit given back
+        assert read_yaml("a: [1, [2, [3]]]", "x") == {"a": [1, [2, [3]]]}
+    finally:
+        sys.setrecursionlimit(old)
+    assert isinstance(exc, ScenarioError)
+    assert exc.issues == [("", "invalid YAML: document nested too deeply")]
+
+
 @pytest.mark.parametrize("where", ["topology", "name", "agents", "target", "physics",
                                    "agents[0].gains", "agents[0].law"])
 def test_an_alias_bomb_is_refused_without_expanding_it(where):
