@@ -17,10 +17,11 @@ actuator (w = u, computed as now, not as the limit).
 
 *Speed noise* (``speed_noise`` = sd, a fraction of the agent's speed): over each step the
 body moves at ``v (1 + sd z)``, z a fresh standard normal per agent per step, clipped at
-0 (a disk never reverses) (:func:`noisy_speed`). The laws keep using the nominal speed v
-(an agent does not know its own error). The draws come from a generator spawned from the
-scenario's one generator (``numpy.random.Generator.spawn``), which leaves the parent's
-stream (sensor noise) exactly as it was; nothing is drawn when every sd is 0.
+0 (a disk never reverses) (:func:`noisy_speed`, which the world applies). The laws keep
+using the nominal speed v (an agent does not know its own error). The draws come from a
+generator spawned from the scenario's one generator (``numpy.random.Generator.spawn``),
+which leaves the parent's stream (sensor noise) exactly as it was; nothing is drawn when
+every sd is 0.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from __future__ import annotations
 import math
 from typing import Annotated, Any, Literal
 
+import numpy as np
 from pydantic import Field
 
 from ..validation import StrictModel
@@ -95,9 +97,9 @@ def lag_step(w: float, u: float, dt: float, tau: float) -> tuple[float, float]:
     return u + (w - u) * decay, u + (w - u) * mean
 
 
-def noisy_speed(v: float, sd: float, z: float) -> float:
+def noisy_speed(v: Any, sd: Any, z: Any) -> Any:
     """The speed (m/s) applied over a step: ``v (1 + sd z)`` for the standard normal draw
-    ``z``, clipped at 0; ``v`` itself when sd = 0. numba compiles it as it is."""
-    if sd <= 0.0:
-        return v
-    return max(v * (1.0 + sd * z), 0.0)
+    ``z``, clipped at 0; ``v`` itself where sd = 0. Elementwise on arrays: the world
+    applies it to all its noisy agents at once (a float for floats)."""
+    applied = np.where(np.asarray(sd) > 0.0, np.maximum(v * (1.0 + sd * z), 0.0), v)
+    return applied if applied.ndim else float(applied)

@@ -35,6 +35,7 @@ from collections.abc import Callable, Mapping
 
 import numpy as np
 
+from ..scenario.actuation import noisy_speed
 from ..scenario.model import Agent, Scenario
 from ..scenario.target import is_moving, pack_target, target_state
 from ._kernels import laws as klaws
@@ -312,9 +313,7 @@ class World(WorldArrays, WorldViews, WorldMembership, WorldInterventions, WorldC
         if self._noisy.size:
             live = self._noisy[self.present[self._noisy]]
             z = self._act_rng.standard_normal(live.size)  # type: ignore[union-attr]
-            # actuation.noisy_speed for each: v (1 + sd z), clipped at 0
-            self._v_act[live] = np.maximum(self.speed[live] * (1.0 + self._speed_sd[live] * z),
-                                           0.0)
+            self._v_act[live] = noisy_speed(self.speed[live], self._speed_sd[live], z)
         kstep.actuate_phase(self._st)
 
     def _stop_nonfinite_command(self, c: int, value: float) -> None:

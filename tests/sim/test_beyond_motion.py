@@ -112,7 +112,6 @@ def test_the_extent_holds_every_position_of_the_run(name):
 
 # The world's compiled twin (laws.guide applies the lag after the turn-rate limit).
 _compiled_lag = klaws.lag_step
-_compiled_speed = numba.njit(cache=True)(noisy_speed)
 
 
 def test_the_turn_rate_lag_integrates_its_ode_exactly():
@@ -151,7 +150,10 @@ def test_speed_noise_is_off_at_zero_clipped_at_standstill_and_scaled_by_the_spee
     z = np.random.default_rng(2).standard_normal(200_000)
     v = np.array([noisy_speed(30.0, 0.1, float(x)) for x in z[:20_000]])
     assert v.mean() == pytest.approx(30.0, abs=0.1) and v.std() == pytest.approx(3.0, rel=0.03)
-    assert _compiled_speed(30.0, 0.1, 1.5) == noisy_speed(30.0, 0.1, 1.5)
+    # elementwise, as the world applies it to its noisy agents at once
+    both = noisy_speed(np.array([28.0, 30.0, 12.0]), np.array([0.5, 0.1, 0.0]),
+                       np.array([-3.0, 1.5, 9.0]))
+    assert both.tolist() == [0.0, 30.0 * (1.0 + 0.1 * 1.5), 12.0]
 
 
 def test_a_spawned_generator_leaves_the_scenarios_stream_unchanged():
