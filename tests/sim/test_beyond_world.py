@@ -98,6 +98,34 @@ def test_a_slow_target_at_constant_velocity_is_circled_at_the_desired_radius():
     assert np.max(np.abs(start - 8.0)) > 2.0
 
 
+def test_a_clockwise_leader_circles_a_clockwise_moving_target_and_is_judged_so():
+    """Issue 26's test net: no moving target was clockwise. The target circles (0, -3)
+    clockwise at 0.1 rad/s; the clockwise leader keeps R_l = 8 m about where it is,
+    circling it clockwise at about v / R = 3.5 rad/s, and the judgement, which measures
+    the radius about the moving point, says converging."""
+    from circnav_phys.analysis.convergence import judge
+
+    target = {"motion": "circle", "centre": [0.0, -3.0], "radius": 3.0,
+              "angular_speed": -0.1}
+    data = _lone_leader(target)
+    data["agents"][0].update(direction="cw", heading=-math.pi / 2)
+    data["recording"] = {"tail": 5.0}
+    s = scenario_from_mapping(data)
+    r = simulate(s)
+    path = r.target_path
+    assert np.all(path[:-1, 0] * np.diff(path[:, 1])
+                  - (path[:-1, 1] + 3.0) * np.diff(path[:, 0]) < 0)  # the target: clockwise
+    late = r.t > 5.0
+    dx, dy = r.x[late, 0] - path[late, 0], r.y[late, 0] - path[late, 1]
+    assert np.max(np.abs(np.hypot(dx, dy) - 8.0)) < 0.05
+    turned = np.unwrap(np.arctan2(dy, dx))
+    assert (turned[-1] - turned[0]) / (r.t[late][-1] - r.t[late][0]) == pytest.approx(
+        -28.0 / 8.0, rel=0.01)  # clockwise about the moving point
+    assert np.max(np.abs(np.hypot(r.x[late, 0], r.y[late, 0] + 3.0) - 8.0)) > 2.0
+    c = judge(r, s)
+    assert c.verdict == "converging" and c.agents[0].radius_error.within, c.text
+
+
 def test_a_target_faster_than_the_leader_is_not_tracked():
     target = {"motion": "linear", "start": [0.0, 0.0], "speed": 40.0, "heading": 0.0}
     r = simulate(scenario_from_mapping(_lone_leader(target)))
@@ -256,23 +284,37 @@ def test_with_a_delay_the_laws_inputs_at_t_are_the_undelayed_inputs_at_t_minus_d
     assert compared >= 600 - steps - 1
 
 
-def test_a_communication_delay_delays_the_neighbours_turn_rate_alone(monkeypatch):
+@pytest.mark.parametrize("comm", [0.05, 0.0], ids=["longer", "zero"])
+def test_a_communication_delay_delays_the_neighbours_turn_rate_alone(monkeypatch, comm):
     """sensor.delay 20 ms, communication_delay 50 ms: the geometry is 20 ms old, the
-    neighbour's turn rate 50 ms old."""
+    neighbour's turn rate 50 ms old, and until that rate has arrived (t < 50 ms) the
+    follower has no reading at all (scenario/delays.py), though the geometry has been
+    there since 20 ms. communication_delay 0 (never run before issue 26's test net): the
+    rate is the one of this very step beside the 20 ms old geometry."""
     leader_now, follower_now = _recording(monkeypatch)
     simulate(scenario_from_mapping(_recorded_pair({"model": "ideal"})))
     _, follower_late = _recording(monkeypatch)
     simulate(scenario_from_mapping(_recorded_pair({"model": "ideal", "delay": 0.02,
-                                                   "communication_delay": 0.05})))
+                                                   "communication_delay": comm})))
     then = dict(follower_now)
+    first = max(0.02, comm)  # the first instant with both the geometry and the rate
+    waited = compared = 0
     for t, seen in follower_late:
-        if t < 0.05 - 1e-9:
+        if t < first - 1e-9:
+            assert seen is None, t  # no reading yet: not the geometry with another rate
+            waited += 1
             continue
-        geometry_then, rate_then = then[round(t - 0.02, 9)], then[round(t - 0.05, 9)]
+        geometry_then, rate_then = then[round(t - 0.02, 9)], then[round(t - comm, 9)]
         assert seen[:4] == pytest.approx(geometry_then[:4], abs=1e-9)  # id, r, lambda, alpha
         assert seen[4] == pytest.approx(geometry_then[4], abs=1e-9)  # heading
         assert seen[5] == pytest.approx(rate_then[5], abs=1e-9)  # turn rate
-        assert seen[5] != pytest.approx(then[round(t, 9)][5], abs=1e-6)  # it does differ
+        if comm == 0.0:
+            if t >= 0.05 - 1e-9:  # this step's rate, not the geometry's (the leader turns)
+                assert seen[5] != pytest.approx(geometry_then[5], abs=1e-6), t
+        else:
+            assert seen[5] != pytest.approx(then[round(t, 9)][5], abs=1e-6)  # it does differ
+        compared += 1
+    assert waited == round(first / 0.001) and compared == 600 - waited
 
 
 # ------------------------------------------------------------------ actuation
@@ -337,6 +379,29 @@ def test_speed_noise_is_seeded_and_varies_each_step_by_its_sd():
     step = np.hypot(np.diff(a.x[:, 0]), np.diff(a.y[:, 0])) / (28.0 * 0.001)
     assert step.mean() == pytest.approx(1.0, abs=0.02)
     assert step.std() == pytest.approx(0.1, rel=0.15)
+
+
+def test_the_world_moves_each_noisy_agent_by_noisy_speed_clipped_at_standstill():
+    """The world's speed noise is actuation.noisy_speed on the draws of the generator
+    spawned from the scenario's, step by step: with sd 1 the clip at 0 acts one step in
+    six (z < -1), and those steps do not move the agent at all (not backwards). Two
+    noisy agents take one draw each per step, in column order; the plain one moves v dt."""
+    from circnav_phys.scenario.actuation import noisy_speed
+
+    agents = [_straight(1, "leader", 0.0, 0.0), _straight(2, "leader", 0.0, 20.0, speed=6.0),
+              _straight(3, "leader", 0.0, 40.0)]
+    agents[0]["speed_noise"], agents[1]["speed_noise"], agents[2]["speed_noise"] = 1.0, 0.4, 0.0
+    r = simulate(scenario_from_mapping({"name": "noisy-straight", "duration": 0.3,
+                                        "dt": 0.001, "seed": 5, "agents": agents}))
+    step = np.diff(r.x, axis=0)  # straight along +x: each step's length
+    assert np.allclose(np.diff(r.y, axis=0), 0.0, atol=1e-12)
+    z = np.random.default_rng(5).spawn(1)[0].standard_normal((step.shape[0], 2))
+    expected = noisy_speed(np.array([10.0, 6.0]), np.array([1.0, 0.4]), z) * 0.001
+    np.testing.assert_allclose(step[:, :2], expected, rtol=1e-9, atol=1e-12)
+    clipped = z[:, 0] < -1.0
+    assert 20 < clipped.sum() < 80  # the clip does act (about 50 of 300 steps)
+    assert np.all(step[clipped, 0] == pytest.approx(0.0, abs=1e-12))  # standing, not reversing
+    np.testing.assert_allclose(step[:, 2], 10.0 * 0.001, rtol=1e-12)
 
 
 def test_speed_noise_leaves_the_sensor_noise_draws_alone(monkeypatch):
