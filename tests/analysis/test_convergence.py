@@ -55,22 +55,30 @@ def _pair() -> tuple[equilibrium.PairEquilibrium, Any]:
                                  dt=DT)
 
 
-def _pair_world(e1: float, duration: float = 10.0) -> tuple[Scenario, Any]:
+def _pair_mapping(e1: float, duration: float = 10.0, sigma: int = 1) -> dict[str, Any]:
     """The pair started where the Euler step keeps the follower for heading error e1:
-    a leader turning at exactly OMEGA (constant_turn) and the paper's follower."""
+    a leader turning at exactly OMEGA (constant_turn) and the paper's follower.
+    ``sigma = -1``: its mirror image in the x axis, a clockwise formation (e1_bar, e2_bar
+    and A* change sign with it)."""
     eq, _ = _pair()
     gamma_j = math.pi / 2
     p_i = complex(RADIUS, 0.0) + cmath.exp(1j * gamma_j) * step_p(eq, e1, DT)
-    s = scenario_from_mapping({
+    return {
         "name": "pair", "duration": duration, "dt": DT, "topology": "static",
-        "sensor": {"model": "ideal"}, "follower_gains": GAINS,
+        "sensor": {"model": "ideal"},
+        "follower_gains": {**GAINS, "e1_bar": sigma * GAINS["e1_bar"]},
         "recording": {"keep": "summary", "tail": duration, "tail_every": 0.1},
         "agents": [
             {"id": 1, "role": "leader", "position": [RADIUS, 0.0], "speed": V_J,
-             "heading": gamma_j, "radius": RADIUS, "direction": "ccw",
-             "law": "constant_turn", "turn_rate": OMEGA},
-            {"id": 2, "role": "follower", "position": [p_i.real, p_i.imag], "speed": V_I,
-             "heading": gamma_j - e1}]})
+             "heading": sigma * gamma_j, "radius": RADIUS,
+             "direction": "ccw" if sigma > 0 else "cw", "law": "constant_turn",
+             "turn_rate": sigma * OMEGA},
+            {"id": 2, "role": "follower", "position": [p_i.real, sigma * p_i.imag],
+             "speed": V_I, "heading": sigma * (gamma_j - e1)}]}
+
+
+def _pair_world(e1: float, duration: float = 10.0, sigma: int = 1) -> tuple[Scenario, Any]:
+    s = scenario_from_mapping(_pair_mapping(e1, duration, sigma))
     return s, simulate(s)
 
 
@@ -174,6 +182,32 @@ def test_a_negative_margin_above_the_step_boundary_is_converging():
     follower_ = c.agents[1]
     assert follower_.margin < 0 and follower_.margin > follower_.boundary
     assert follower_.verdict == "converging", follower_.reasons
+
+
+def test_a_clockwise_formation_is_judged_as_the_mirror_image_of_its_anticlockwise_one():
+    """Issue 26's test net: no judged formation was clockwise (A* < 0). The mirror image
+    of the converging pair runs as the mirror image (to rounding) and is judged alike:
+    converging, with A* negated, the same margin, boundary and min |A| >= |A*| / 2; and
+    its sweep row's margin and |A| columns are the anticlockwise row's (|A| over |A*|,
+    positive)."""
+    _, fp = _pair()
+    runs = {sigma: _pair_world(fp.states[0][2], sigma=sigma) for sigma in (1, -1)}
+    (s, ccw), (s_cw, cw) = runs[1], runs[-1]
+    np.testing.assert_allclose(cw.x, ccw.x, atol=1e-9)
+    np.testing.assert_allclose(cw.y, -ccw.y, atol=1e-9)
+    np.testing.assert_allclose(cw.u, -ccw.u, atol=1e-9)
+    a, b = judge(ccw, s).agents[1], judge(cw, s_cw).agents[1]
+    assert a.verdict == b.verdict == "converging", b.reasons
+    assert b.A_star == pytest.approx(-a.A_star, rel=1e-12) and b.A_star < 0
+    assert b.A_floor == pytest.approx(0.5 * abs(b.A_star)) and b.min_abs_A >= b.A_floor
+    assert b.min_abs_A == pytest.approx(a.min_abs_A, rel=1e-9)
+    assert (b.margin, b.boundary) == pytest.approx((a.margin, a.boundary), abs=1e-9)
+    rows = [_sample(_pair_mapping(fp.states[0][2], sigma=sigma)) for sigma in (1, -1)]
+    assert rows[0]["outcome"] == rows[1]["outcome"] == "converged_safe"
+    for column in ("min_margin_over_boundary", "min_A_over_A_star"):
+        assert rows[1][column] == pytest.approx(rows[0][column], abs=1e-9), column
+    assert rows[1]["min_A_over_A_star"] == pytest.approx(b.min_abs_A / abs(b.A_star))
+    assert rows[1]["min_margin_over_boundary"] == pytest.approx(b.margin - b.boundary)
 
 
 def test_below_the_step_boundary_V_falls_away_and_above_it_V_rises_back():
