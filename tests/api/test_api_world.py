@@ -79,6 +79,24 @@ def test_a_result_before_the_end_is_an_incomplete_snapshot_and_the_world_goes_on
     _same_run(w.result(), cn.run(s))  # the snapshot changed nothing
 
 
+def test_a_snapshot_of_a_run_recording_every_step_holds_each_frame_once():
+    """recording.every 1 (issue 26's test net: only every 7 was run): the state now is
+    already the last recorded frame, so the snapshot adds none (no frame twice), and it
+    is the frames of the run itself."""
+    s = _case().with_({"recording.every": 1})
+    w = cn.World(s)
+    w.step(45)
+    snap = w.result()
+    assert len(snap.t) == 46 and np.all(np.diff(snap.t) > 0)
+    assert snap.t[-1] == pytest.approx(0.045)
+    np.testing.assert_array_equal(snap.x[-1], w.positions[:, 0])
+    whole = cn.run(s)
+    for key in ("t", "x", "y", "gamma", "out_neighbour"):
+        np.testing.assert_array_equal(getattr(snap, key), getattr(whole, key)[:46], key)
+    w.step(400)
+    _same_run(w.result(), whole)
+
+
 @pytest.mark.parametrize("gains", [{"kappa": 4.0}, {"e1_bar": 0.6}, {"eta": 0.7, "mu": 1.0}])
 def test_a_gain_set_at_t0_is_the_scenario_giving_it(gains):
     """Changing e1_bar changes the pair's e2_bar as a graph change would."""

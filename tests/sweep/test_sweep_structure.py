@@ -53,3 +53,29 @@ def test_the_rows_margin_and_A_columns_are_the_least_over_the_followers():
     assert cols["min_A_over_A_star"] == pytest.approx(0.5)  # 2 / |-4|, the clockwise one
     empty = convergence_columns({"verdict": "not_judged", "agents": {}})
     assert empty["min_margin_over_boundary"] is None and empty["min_A_over_A_star"] is None
+
+
+def test_a_removed_agent_is_left_out_of_the_rows_error_columns():
+    """Issue 26's test net: a removed agent has no final error (None in summary.json);
+    the row's max_radius_error and max_turn_rate_error are the largest over the agents
+    present at the end, not None ('never within tolerance') because of the one gone."""
+    import yaml
+
+    from circnav_phys.results.summary import summary_dict
+    from circnav_phys.scenario.model import scenario_from_mapping
+    from circnav_phys.sim.world import simulate
+    from circnav_phys.sweep import Classify, run_sample
+    from tests.paths import ROOT
+
+    data = yaml.safe_load((ROOT / "circnav_phys" / "data" / "default.yaml").read_text())
+    data.update(duration=0.5, events=[{"time": 0.2, "remove": 4}])
+    row = run_sample({"index": 0, "params": {}, "scenario": data,
+                      "classify": Classify().model_dump(), "stop_on_contact": False})
+    s = scenario_from_mapping(data)
+    agents = summary_dict(simulate(s), "t", s)["agents"]
+    assert agents["4"]["present_at_end"] is False and agents["4"]["final_radius_error"] is None
+    present = [a for a in agents.values() if a["present_at_end"]]
+    assert row["max_radius_error"] == pytest.approx(
+        max(abs(a["final_radius_error"]) for a in present), rel=1e-12)
+    assert row["max_turn_rate_error"] == pytest.approx(max(
+        abs(a["turn_rate_sync_error"]) for a in present if a["role"] == "follower"), rel=1e-12)
