@@ -176,22 +176,53 @@ def test_a_stop_request_is_honoured_within_a_fraction_of_a_second_on_a_huge_run(
     assert "this run will take about" in err and "stops it cleanly" in err
 
 
-def test_a_killed_long_run_keeps_its_last_checkpoint(tmp_path):
-    """With --checkpoint 0.5 the results so far are written every half second: SIGKILL,
-    which no program can catch, loses at most that much."""
-    proc, out = _long_run(tmp_path, "--checkpoint", "0.5", "--quiet")
-    _wait_for_checkpoint(proc, out)
-    time.sleep(1.0)  # a later checkpoint replaces the first
-    proc.kill()
-    proc.wait(timeout=60)
-    summary = json.loads((out / "summary.json").read_text())
+#: A child running ``circnav run`` whose second checkpoint is killed by SIGKILL between
+#: two renames of its commit: after the data files are moved into --out, before
+#: summary.json is.
+_KILLED_MID_COMMIT = textwrap.dedent("""
+    import os, runpy, signal, sys
+    out = os.path.abspath(sys.argv[2])
+    real_replace = os.replace
+    commits = []
+
+    def replace(src, dst):
+        dst = os.fspath(dst)
+        if os.path.dirname(os.path.abspath(dst)) == out and dst.endswith("summary.json"):
+            commits.append(dst)
+            if len(commits) == 2:
+                os.kill(os.getpid(), signal.SIGKILL)
+        return real_replace(src, dst)
+
+    os.replace = replace
+    sys.argv = ["circnav", "run", sys.argv[1], "--out", out, "--checkpoint", "0.1",
+                "--quiet", "--no-figures"]
+    runpy.run_module("circnav_phys", run_name="__main__", alter_sys=True)
+""")
+
+
+def test_a_run_killed_between_the_renames_of_a_commit_keeps_a_readable_set(tmp_path):
+    """SIGKILL, which no program can catch, in the middle of a checkpoint's commit, at
+    the one moment that tells the commit order (it was only reached when a timed kill
+    happened to land there): the data files are one checkpoint newer than summary.json,
+    never older, since summary.json is moved in last (docs/cli.md); every file is
+    readable and listed in the manifest, so the next commit clears the set."""
+    data = yaml.safe_load(resources.files("circnav_phys").joinpath("data/default.yaml")
+                          .read_text())
+    data.update(duration=50_000.0, recording={"keep": "summary"})  # far longer than needed
+    scenario = tmp_path / "very_long.yaml"
+    scenario.write_text(yaml.safe_dump(data))
+    out = tmp_path / "out"
+    done = subprocess.run([sys.executable, "-c", _KILLED_MID_COMMIT, str(scenario), str(out)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == -signal.SIGKILL, done.stderr
+    summary = json.loads((out / "summary.json").read_text())  # the first checkpoint's
     assert summary["status"] == "running" and "checkpoint" in summary["reason"]
     assert summary["duration_simulated"] > 0
-    with np.load(out / "trajectory.npz") as npz:
-        # summary.json is moved in last: a kill between the renames of one commit leaves
-        # the trajectory one checkpoint newer, never older (docs/cli.md)
-        assert npz["t"][-1] >= summary["duration_simulated"] - 1e-9
+    with np.load(out / "trajectory.npz") as npz:  # the second checkpoint's
+        assert npz["t"][-1] > summary["duration_simulated"] + 1e-9
         assert np.isfinite(npz["x"]).all()
+    listed = set(json.loads((out / MANIFEST_NAME).read_text()))
+    assert {p.name for p in out.iterdir() if not p.name.startswith(".")} <= listed
 
 
 def test_a_stop_request_is_looked_at_every_tenth_of_a_second_of_wall_time():
