@@ -182,10 +182,16 @@ MUTANTS: tuple[Mutant, ...] = (
            "        self._next_sense = self.t\n",
            ("tests/sim/test_sensor_world.py",),
            "sensor.period is ignored: every step is a sensing sample"),
+    # in-process tests first: test_determinism's three `circnav run` children each start
+    # an interpreter, and in a mutant's cold copy the first compiles the kernels in it
+    # (minutes; 879 s of the 900 s limit in CI); these fail at their first comparison
     Mutant("noise_unseeded", "circnav_phys/sim/world.py",
            "self.rng = np.random.default_rng(s.seed)", "self.rng = np.random.default_rng()",
-           ("tests/sim/test_determinism.py", "tests/sim/test_sensor_world.py"),
-           "sensor noise is drawn from an unseeded generator"),
+           ("tests/sim/test_beyond_world.py::"
+            "test_the_world_moves_each_noisy_agent_by_noisy_speed_clipped_at_standstill",
+            "tests/sim/test_sensor_world.py::"
+            "test_same_seed_with_noise_gives_identical_runs_and_another_seed_does_not"),
+           "sensor and speed noise are drawn from an unseeded generator"),
     # ---- integration and recording
     Mutant("euler_half_turn", "circnav_phys/sim/_kernels/motion.py",
            "            gamma[c] = wrap(gamma[c] + u[c] * dt)\n",
@@ -332,7 +338,9 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("summary_not_committed_last", "circnav_phys/results/outdir.py",
            'key=lambda n: (n == "summary.json", n))', "key=lambda n: n)",
            ("tests/results/test_atomic_write.py::"
-            "test_a_commit_moves_summary_json_last_and_lists_every_file_first",),
+            "test_a_commit_moves_summary_json_last_and_lists_every_file_first",
+            "tests/cli/test_interrupt.py::"
+            "test_a_run_killed_between_the_renames_of_a_commit_keeps_a_readable_set"),
            "summary.json, the mark of a whole result set, is renamed in before the data"),
     Mutant("margin_without_the_boundary", "circnav_phys/sweep/outcome.py",
            'a["margin"] - a["boundary"] for a in followers', 'a["margin"] for a in followers',
@@ -354,6 +362,88 @@ MUTANTS: tuple[Mutant, ...] = (
            "            except ValueError as exc:  # a full disk while drawing",
            ("tests/api/test_api_corners.py::test_save_on_a_full_disk_while_drawing_keeps_the_data_and_warns",),
            "Result.save raises OSError after committing the data when the figures fail"),
+    # ---- issue 26's test net, round two: the code around the tested closed forms
+    Mutant("turning_neighbour_without_its_speed", "circnav_phys/sim/_kernels/safety.py",
+           "wj = vj * s_nbr[q, N_RATE] if cfg[c, C_TURNING] > 0.0 else 0.0",
+           "wj = s_nbr[q, N_RATE] if cfg[c, C_TURNING] > 0.0 else 0.0",
+           ("tests/sim/test_safety_inputs.py::"
+            "test_a_turning_neighbours_acceleration_is_its_speed_times_its_turn_rate_normal",),
+           "neighbour_motion turning takes the neighbour's acceleration as w_j n_j, not"
+           " v_j w_j n_j"),
+    Mutant("uncertified_names_the_farthest", "circnav_phys/sim/_kernels/safety.py",
+           "if inside and (worst_q < 0 or rng < s_vals[worst_q, 0]):",
+           "if inside and (worst_q < 0 or rng > s_vals[worst_q, 0]):",
+           ("tests/sim/test_safety_inputs.py::"
+            "test_each_monitor_event_names_a_sighting_of_its_own_agent_the_nearest_uncertified",),
+           "filter_uncertified names the farthest sighting inside r, not the nearest"),
+    Mutant("infeasible_names_another_agents_sighting", "circnav_phys/sim/_kernels/safety.py",
+           "s_col[first + c0] if c0 >= 0 else c0,", "s_col[c0] if c0 >= 0 else c0,",
+           ("tests/sim/test_safety_inputs.py::"
+            "test_each_monitor_event_names_a_sighting_of_its_own_agent_the_nearest_uncertified",),
+           "filter_infeasible names a conflict by the first observer's sightings"),
+    Mutant("speed_noise_clip_reverses", "circnav_phys/scenario/actuation.py",
+           "np.maximum(v * (1.0 + sd * z), 0.0)", "np.abs(v * (1.0 + sd * z))",
+           ("tests/sim/test_beyond_world.py::"
+            "test_the_world_moves_each_noisy_agent_by_noisy_speed_clipped_at_standstill",
+            "tests/sim/test_beyond_motion.py"),
+           "a speed draw below 0 moves the disk at |v (1 + sd z)| instead of standing still"),
+    Mutant("speed_noise_one_draw_for_all", "circnav_phys/sim/world.py",
+           "z = self._act_rng.standard_normal(live.size)", "z = self._act_rng.standard_normal()",
+           ("tests/sim/test_beyond_world.py::"
+            "test_the_world_moves_each_noisy_agent_by_noisy_speed_clipped_at_standstill",),
+           "every noisy agent's speed takes the same draw in a step"),
+    Mutant("rate_not_arrived_taken_as_zero", "circnav_phys/sim/_kernels/delays.py",
+           "            use_j[c] = -1  # the neighbour's rate has not arrived yet: no reading\n"
+           "            use_e2[c] = math.nan\n",
+           "            use_held[c, H_RATE] = 0.0\n",
+           ("tests/sim/test_beyond_world.py::"
+            "test_a_communication_delay_delays_the_neighbours_turn_rate_alone",),
+           "before the communicated rate arrives the follower uses the geometry with a rate"
+           " of 0 instead of having no reading"),
+    Mutant("zero_communication_delay_a_sample_late", "circnav_phys/sim/_kernels/delays.py",
+           "    if comm == 0 and sampled:\n        return True\n",
+           "    if False:\n        return True\n",
+           ("tests/sim/test_beyond_world.py::"
+            "test_a_communication_delay_delays_the_neighbours_turn_rate_alone",),
+           "communication_delay 0 beside a sensor delay reads the rate of the previous sample"),
+    Mutant("clockwise_judged_as_anticlockwise", "circnav_phys/analysis/convergence.py",
+           "    sigma = _sigma(c, aid)\n", "    sigma = 1\n",
+           ("tests/analysis/test_convergence.py::"
+            "test_a_clockwise_formation_is_judged_as_the_mirror_image_of_its_anticlockwise_one",),
+           "the judgement derives a clockwise follower's e2bar, A* and boundary as"
+           " anticlockwise"),
+    Mutant("moving_target_judged_about_its_start", "circnav_phys/analysis/convergence.py",
+           '    if "tx" in r.tail:  # a moving target', "    if False:  # a moving target",
+           ("tests/sim/test_beyond_world.py::"
+            "test_a_clockwise_leader_circles_a_clockwise_moving_target_and_is_judged_so",),
+           "a leader's radius error about a moving target is measured about where it started"),
+    Mutant("python_law_skips_the_lag", "circnav_phys/sim/commands.py",
+           "        if tau > 0.0:\n", "        if False:\n",
+           ("tests/laws/test_python_law_corners.py::"
+            "test_a_python_laws_command_goes_through_the_turn_rate_lag",),
+           "a Python law's command is applied at once, without the agent's turn-rate lag"),
+    Mutant("loaded_law_loses_its_time_limit", "circnav_phys/laws/registry.py",
+           "return Law(obj.fn, obj.gains, obj.roles, obj.doc, obj.time_limit, name, source,",
+           "return Law(obj.fn, obj.gains, obj.roles, obj.doc, TIME_LIMIT, name, source,",
+           ("tests/laws/test_python_law_corners.py::"
+            "test_a_law_loaded_by_name_keeps_its_own_time_limit",),
+           "a Law loaded by import path or entry point gets the default time limit"),
+    Mutant("law_returning_a_bool_accepted", "circnav_phys/sim/commands.py",
+           "        if isinstance(value, bool) or not isinstance(value, int | float | np.floating",
+           "        if not isinstance(value, int | float | np.floating",
+           ("tests/laws/test_python_law_corners.py::"
+            "test_a_law_returning_a_bool_ends_the_run_with_status_error",),
+           "a law returning True runs on at 1 rad/s"),
+    Mutant("snapshot_frame_twice", "circnav_phys/stepping.py",
+           "    if len(record.t) and record.t[-1] == w.t:", "    if False:",
+           ("tests/api/test_api_world.py::"
+            "test_a_snapshot_of_a_run_recording_every_step_holds_each_frame_once",),
+           "with recording.every 1 a snapshot repeats its last frame"),
+    Mutant("removed_agent_in_the_error_columns", "circnav_phys/sweep/outcome.py",
+           '        if not a["present_at_end"]:\n            continue\n', "",
+           ("tests/sweep/test_sweep_structure.py::"
+            "test_a_removed_agent_is_left_out_of_the_rows_error_columns",),
+           "a removed agent's missing final error makes the row's error columns None"),
     # ---- driving agents from outside, reopened results, the RL environment (issue 24)
     Mutant("outside_command_unlimited", "circnav_phys/sim/commands.py",
            "        if abs(value) > limit:\n", "        if abs(value) > limit and False:\n",
