@@ -19,6 +19,7 @@ mutant only counts as killed if its tests passed without it.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import os
 import shutil
 import subprocess
@@ -503,8 +504,22 @@ def _copy_repo(dest: Path) -> None:
     shutil.copytree(ROOT, dest, ignore=ignore, dirs_exist_ok=True)
 
 
+def _kernel_cache(copy: Path) -> Path:
+    """The numba cache directory for the kernels' sources as they are now in ``copy``.
+    Every kernel is stamped with all kernel sources (circnav_phys/sim/_kernels/__init__.py),
+    so a mutant of one kernel invalidates every kernel's cache; in one shared directory
+    the unmutated code would then be compiled again by the next mutant's tests (minutes
+    each time). One directory per version of the sources keeps the unmutated code's
+    compiled kernels across the mutants."""
+    digest = hashlib.sha256()
+    for path in sorted((copy / "circnav_phys" / "sim" / "_kernels").glob("*.py")):
+        digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    return copy / ".numba-cache" / digest.hexdigest()[:16]
+
+
 def _pytest(copy: Path, tests: tuple[str, ...], timeout: float) -> subprocess.CompletedProcess:
-    env = {**os.environ, "PYTHONPATH": str(copy), "PYTHONDONTWRITEBYTECODE": "1"}
+    env = {**os.environ, "PYTHONPATH": str(copy), "PYTHONDONTWRITEBYTECODE": "1",
+           "NUMBA_CACHE_DIR": str(_kernel_cache(copy))}
     cmd = [sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider",
            "-m", "not slow", *tests]
     return subprocess.run(cmd, cwd=copy, env=env, capture_output=True, text=True,
