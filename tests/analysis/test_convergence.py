@@ -203,7 +203,7 @@ def test_a_clockwise_formation_is_judged_as_the_mirror_image_of_its_anticlockwis
     assert b.min_abs_A == pytest.approx(a.min_abs_A, rel=1e-9)
     assert (b.margin, b.boundary) == pytest.approx((a.margin, a.boundary), abs=1e-9)
     rows = [_sample(_pair_mapping(fp.states[0][2], sigma=sigma)) for sigma in (1, -1)]
-    assert rows[0]["outcome"] == rows[1]["outcome"] == "converged_safe"
+    assert rows[0]["outcome"] == rows[1]["outcome"] == "converging"
     for column in ("min_margin_over_boundary", "min_A_over_A_star"):
         assert rows[1][column] == pytest.approx(rows[0][column], abs=1e-9), column
     assert rows[1]["min_A_over_A_star"] == pytest.approx(b.min_abs_A / abs(b.A_star))
