@@ -371,6 +371,13 @@ MUTANTS: tuple[Mutant, ...] = (
             "test_a_turning_neighbours_acceleration_is_its_speed_times_its_turn_rate_normal",),
            "neighbour_motion turning takes the neighbour's acceleration as w_j n_j, not"
            " v_j w_j n_j"),
+    Mutant("estimated_rate_read_as_the_body_rate", "circnav_phys/sim/_kernels/step.py",
+           "st.s_nbr[q, N_RATE] = st.u[j] if flags[F_RATE_BODY] == 1 else 0.0",
+           "st.s_nbr[q, N_RATE] = st.u[j]",
+           ("tests/sim/test_safety_inputs.py::"
+            "test_with_estimated_neighbour_rates_the_turning_assumption_is_the_straight_one",),
+           "with neighbour_rate estimate the turning filter reads the neighbour's body rate,"
+           " which the sensor does not give"),
     Mutant("uncertified_names_the_farthest", "circnav_phys/sim/_kernels/safety.py",
            "if inside and (worst_q < 0 or rng < s_vals[worst_q, 0]):",
            "if inside and (worst_q < 0 or rng > s_vals[worst_q, 0]):",

@@ -69,6 +69,20 @@ def test_a_turning_neighbours_acceleration_is_its_speed_times_its_turn_rate_norm
     assert straight.contacts and straight.contacts[0].min_distance < 6.0
 
 
+def test_with_estimated_neighbour_rates_the_turning_assumption_is_the_straight_one():
+    """scenario/safety.py: with ``neighbour_rate: estimate`` nothing tells the filter a
+    neighbour's body rate, so ``turning`` holds its velocity straight: the same run, bit
+    for bit (here the pair touches, as the straight assumption's run above)."""
+    runs = []
+    for motion in ("turning", "straight"):
+        data = _turning_neighbour(motion)
+        data["sensor"] = {"model": "ideal", "neighbour_rate": "estimate"}
+        runs.append(simulate(scenario_from_mapping(data)))
+    np.testing.assert_array_equal(runs[0].u, runs[1].u)
+    np.testing.assert_array_equal(runs[0].x, runs[1].x)
+    assert runs[0].contacts
+
+
 def _triangle() -> dict[str, Any]:
     """Three filtered agents, every pair inside the barrier's radius 6.12 m: 1-2 6.05 m,
     1-3 6.04 m, 2-3 6.10 m. The nearest sighting is agent 1's last (by id) and agents 2's
