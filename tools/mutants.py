@@ -382,12 +382,12 @@ MUTANTS: tuple[Mutant, ...] = (
            "if inside and (worst_q < 0 or rng < s_vals[worst_q, 0]):",
            "if inside and (worst_q < 0 or rng > s_vals[worst_q, 0]):",
            ("tests/sim/test_safety_inputs.py::"
-            "test_each_monitor_event_names_a_sighting_of_its_own_agent_the_nearest_uncertified",),
+            "test_filter_uncertified_names_the_nearest_sighting_inside_the_barrier",),
            "filter_uncertified names the farthest sighting inside r, not the nearest"),
     Mutant("infeasible_names_another_agents_sighting", "circnav_phys/sim/_kernels/safety.py",
            "s_col[first + c0] if c0 >= 0 else c0,", "s_col[c0] if c0 >= 0 else c0,",
            ("tests/sim/test_safety_inputs.py::"
-            "test_each_monitor_event_names_a_sighting_of_its_own_agent_the_nearest_uncertified",),
+            "test_filter_infeasible_names_the_constraints_the_readable_solution_has_in_conflict",),
            "filter_infeasible names a conflict by the first observer's sightings"),
     Mutant("speed_noise_clip_reverses", "circnav_phys/scenario/actuation.py",
            "np.maximum(v * (1.0 + sd * z), 0.0)", "np.abs(v * (1.0 + sd * z))",

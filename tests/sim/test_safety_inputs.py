@@ -99,7 +99,7 @@ def _triangle() -> dict[str, Any]:
     return data
 
 
-def test_each_monitor_event_names_a_sighting_of_its_own_agent_the_nearest_uncertified():
+def test_filter_uncertified_names_the_nearest_sighting_inside_the_barrier():
     data = _triangle()
     pos = {a["id"]: a["position"] for a in data["agents"]}
     r = simulate(scenario_from_mapping(data))
@@ -111,8 +111,46 @@ def test_each_monitor_event_names_a_sighting_of_its_own_agent_the_nearest_uncert
         assert m.t == 0.0 and m.value == pytest.approx(others[nearest], abs=1e-9)
         assert re.search(rf"agent {agent}: neighbour {nearest} sensed at", m.detail), m.detail
     assert [uncertified[a].detail.split()[3] for a in (1, 2, 3)] == ["3", "1", "1"]
-    infeasible = [m for m in r.monitors if m.kind == "filter_infeasible"]
-    assert {m.agent for m in infeasible} == {1, 2, 3}
-    for m in infeasible:  # the neighbours in conflict are the agent's own sightings
-        named = {int(n) for n in re.findall(r"neighbour (\d+)", m.detail)}
-        assert named and m.agent not in named and named <= set(pos), m.detail
+
+
+def _pentagon() -> dict[str, Any]:
+    """Five filtered agents on a pentagon of side 6.05 m, each heading about the centre
+    at its own speed: no turn rate within 3 rad/s meets all four of an agent's cones."""
+    rad = 6.05 / (2.0 * math.sin(math.pi / 5.0))
+    data = copy.deepcopy(HEAD_ON)
+    data.update(duration=0.002, topology="nearest", safety={"filter": "cbf"},
+                max_turn_rate={"leader": 3.0, "follower": 3.0})
+    data["agents"] = [
+        {"id": k + 1, "role": "leader" if k == 0 else "follower",
+         "position": [rad * math.cos(2 * math.pi * k / 5), rad * math.sin(2 * math.pi * k / 5)],
+         "speed": 1.0 + 0.1 * k, "heading": 2 * math.pi * k / 5 + math.pi + 0.2 * (k - 2),
+         "law": "constant_turn", "turn_rate": 0.0} for k in range(5)]
+    return data
+
+
+def test_filter_infeasible_names_the_constraints_the_readable_solution_has_in_conflict():
+    """Each agent's event at t = 0 names the two constraints laws.safety.solve_turn_rate
+    finds in conflict among that agent's own four sightings (its own sightings, whichever
+    place its sample holds in the step's arrays)."""
+    data = _pentagon()
+    agents = {a["id"]: a for a in data["agents"]}
+    r = simulate(scenario_from_mapping(data))
+    events = {m.agent: m.detail for m in r.monitors
+              if m.kind == "filter_infeasible" and m.t == 0.0}
+    assert sorted(events) == [1, 2, 3, 4, 5]
+    for i, me in agents.items():
+        others = [j for j in agents if j != i]
+        a, b = [], []
+        for j in others:
+            you = agents[j]
+            con = safety.barrier_constraint(
+                you["position"][0] - me["position"][0], you["position"][1] - me["position"][1],
+                you["speed"] * math.cos(you["heading"]) - me["speed"] * math.cos(me["heading"]),
+                you["speed"] * math.sin(you["heading"]) - me["speed"] * math.sin(me["heading"]),
+                0.0, 0.0, me["heading"], me["speed"], R, 1.0, 6.0)
+            a.append(con.a)
+            b.append(con.b)
+        sol = safety.solve_turn_rate(0.0, a, b, 3.0)
+        assert not sol.feasible and safety.BOUND not in sol.conflict
+        named = [int(n) for n in re.findall(r"neighbour (\d+)", events[i])]
+        assert sorted(named) == sorted(others[c] for c in sol.conflict), events[i]
