@@ -284,17 +284,21 @@ def test_with_a_delay_the_laws_inputs_at_t_are_the_undelayed_inputs_at_t_minus_d
     assert compared >= 600 - steps - 1
 
 
-@pytest.mark.parametrize("comm", [0.05, 0.0], ids=["longer", "zero"])
-def test_a_communication_delay_delays_the_neighbours_turn_rate_alone(monkeypatch, comm):
+@pytest.mark.parametrize(("comm", "period"), [(0.05, 0.0), (0.0, 0.0), (0.0, 0.01)],
+                         ids=["longer", "zero", "zero-sampled"])
+def test_a_communication_delay_delays_the_neighbours_turn_rate_alone(monkeypatch, comm,
+                                                                     period):
     """sensor.delay 20 ms, communication_delay 50 ms: the geometry is 20 ms old, the
     neighbour's turn rate 50 ms old, and until that rate has arrived (t < 50 ms) the
     follower has no reading at all (scenario/delays.py), though the geometry has been
     there since 20 ms. communication_delay 0 (never run before issue 26's test net): the
-    rate is the one of this very step beside the 20 ms old geometry."""
+    rate is the one of this very step beside the 20 ms old geometry; with a sensing
+    period of 10 ms, the rate of the last sample (sample-and-hold, undelayed)."""
     leader_now, follower_now = _recording(monkeypatch)
-    simulate(scenario_from_mapping(_recorded_pair({"model": "ideal"})))
+    simulate(scenario_from_mapping(_recorded_pair({"model": "ideal", "period": period})))
     _, follower_late = _recording(monkeypatch)
-    simulate(scenario_from_mapping(_recorded_pair({"model": "ideal", "delay": 0.02,
+    simulate(scenario_from_mapping(_recorded_pair({"model": "ideal", "period": period,
+                                                   "delay": 0.02,
                                                    "communication_delay": comm})))
     then = dict(follower_now)
     first = max(0.02, comm)  # the first instant with both the geometry and the rate
