@@ -54,15 +54,20 @@ REPORT = ROOT / "docs" / "safety.md"
 #: and with half shares; and the turning-circle backup (issue 22) with half shares (its
 #: construction: the two agents' halves add up to the pair's condition), turning right
 #: (against Case 1's anticlockwise circulation: docs/safety.md) at W = 10 rad/s, stated
-#: so that it is the same W with and without the law's bound.
+#: so that it is the same W with and without the law's bound; and the same backup with
+#: the view that covers its reach (``range: auto``, issue 22: every agent within the
+#: backup's reach read exactly, the law's sensing unchanged).
 FILTERS = {"straight": SafetyFilter(filter="cbf"),
            "turning": SafetyFilter(filter="cbf", neighbour_motion="turning"),
            "half": SafetyFilter(filter="cbf", share="half"),
-           "backup": SafetyFilter(filter="backup", share="half", turn_rate=10.0)}
+           "backup": SafetyFilter(filter="backup", share="half", turn_rate=10.0),
+           "view": SafetyFilter(filter="backup", share="half", turn_rate=10.0,
+                                range="auto")}
 LABELS = {"literal": "literal law", "straight": "cone, neighbours straight",
           "turning": "cone, neighbours turning",
           "half": "cone, neighbours straight, half shares",
-          "backup": "backup, right at 10 rad/s, half shares"}
+          "backup": "backup, right at 10 rad/s, half shares",
+          "view": "backup as before, view auto"}
 CONFIGS = ("literal", *FILTERS)
 CASES = [
     ("case1_static", "Case 1, Table 1 verbatim"),
@@ -117,14 +122,19 @@ def _run(job: dict[str, Any]) -> dict[str, Any]:
             "max_change": safety.get("max_abs_change", 0.0),
             "first_infeasible": (safety.get("first_infeasible") or {}).get("t"),
             "certified_start": safety.get("certified_start"),
+            "certified_entries": safety.get("certified_entries"),
+            "uncertified_entries": safety.get("uncertified_entries"),
+            "first_uncertified_entry": (safety.get("first_uncertified_entry")
+                                        or {}).get("t"),
             "configuration": safety.get("configuration", "")}
 
 
 #: The order the runs are made in, so that a measurement cut short (``--rows``) has the
-#: issue's aim first: the backup at 10 rad/s, the paper's cases, the literal law beside
+#: issue's aim first: the backup at 10 rad/s with the view of its reach and (the
+#: control) with the sensor's 15 m, the paper's cases, the literal law beside
 #: it, then the rest.
 ORDER: list[tuple[str, float | None]] = [
-         ("backup", 10.0), ("cases", None), ("literal", 10.0), ("straight", 10.0),
+         ("view", 10.0), ("backup", 10.0), ("cases", None), ("literal", 10.0), ("straight", 10.0),
          ("turning", 10.0), ("half", 10.0), ("backup", None), ("literal", None),
          ("straight", None), ("turning", None), ("half", None)]
 
@@ -188,6 +198,9 @@ def _column(rs: list[dict[str, Any]]) -> dict[str, str]:
     feasible = [r for r in ran if r["infeasible"] == 0]
     certified = [r for r in feasible if r["uncertified"] == 0]
     started = [r for r in ran if r.get("certified_start")]
+    # rows measured before issue 22's entries were recorded have no certified_entries
+    recorded = all("certified_entries" in r for r in ran)
+    entered = [r for r in ran if r.get("certified_entries")]
 
     def contacts_in(group: list[dict[str, Any]]) -> str:
         return f"{sum(r['outcome'] == 'contact' for r in group)} of {len(group)}"
@@ -206,6 +219,13 @@ def _column(rs: list[dict[str, Any]]) -> dict[str, str]:
         "started_contact": contacts_in(started) if steps else "-",
         "started_safe": (_pct(sum(r["outcome"] == "converged_safe" for r in started),
                               len(started)) if steps else "-"),
+        "entered": (f"{len(entered)} of {len(ran)}" if recorded else "not recorded")
+        if steps else "-",
+        "entered_contact": (contacts_in(entered) if recorded else "not recorded")
+        if steps else "-",
+        "entered_safe": (_pct(sum(r["outcome"] == "converged_safe" for r in entered),
+                              len(entered)) if recorded else "not recorded")
+        if steps else "-",
         "change": (f"mean {sum(r['mean_change'] * r['steps'] for r in ran) / steps:.3g},"
                    f" largest {max(r['max_change'] for r in ran):.3g}" if steps else "-"),
         "error": (f"median {statistics.median(errs):.3g} m; {sum(e <= 0.5 for e in errs)}"
@@ -227,6 +247,10 @@ ROWS = [
     ("runs starting certified (every sensed pair h >= 0 at t = 0)", "started"),
     ("contacts among runs starting certified", "started_contact"),
     ("safe convergence among runs starting certified", "started_safe"),
+    ("runs staying certified (every pair h >= 0 when it entered the filter's view)",
+     "entered"),
+    ("contacts among runs staying certified", "entered_contact"),
+    ("safe convergence among runs staying certified", "entered_safe"),
     ("turn-rate change, filtered - law's (rad/s)", "change"),
     ("final radius error (max over agents), runs without contact", "error"),
 ]
@@ -271,11 +295,21 @@ def _aim(basin: list[dict[str, Any]]) -> list[str]:
             s_c = sum(r["outcome"] == "contact" for r in started)
             r_c = sum(r["outcome"] == "contact" for r in rest)
             safe = sum(r["outcome"] == "converged_safe" for r in fil)
+            stay = ""
+            if all("certified_entries" in r for r in fil):
+                kept = [r for r in fil if r.get("certified_entries")]
+                k_c = sum(r["outcome"] == "contact" for r in kept)
+                stay = (f"; among the {len(kept)} that also stay certified (every pair"
+                        f" h >= 0 when it entered the filter's view): {k_c} (aim: 0,"
+                        f" {'met' if k_c == 0 else 'not met'}), among the"
+                        f" {len(fil) - len(kept)} that do not: "
+                        f"{sum(r['outcome'] == 'contact' for r in fil) - k_c}")
             out.append(
                 f"- {where}, {LABELS[c]}: contacts among the {len(started)} runs that start"
-                f" certified: {s_c} (aim: 0, {'met' if s_c == 0 else 'not met'}); among the"
-                f" {len(rest)} that do not: {r_c}; safe convergence {_pct(safe, len(fil))}"
-                f" against the literal law's {_pct(lit_safe, len(lit))}.")
+                f" certified: {s_c} ({'0, as the aim asks' if s_c == 0 else 'not 0'});"
+                f" among the {len(rest)} that do not: {r_c}{stay}; safe convergence"
+                f" {_pct(safe, len(fil))} against the literal law's"
+                f" {_pct(lit_safe, len(lit))}.")
     return out
 
 
@@ -343,7 +377,9 @@ def build_report(rows: list[dict[str, Any]], n_basin: int) -> str:
         " scenario block `safety: {filter: cbf}` with its defaults (rate 1/s, margin"
         " 0.02, neighbours straight, whole shares), with `neighbour_motion: turning`, and"
         " with `share: half`; and `safety: {filter: backup, share: half, turn_rate: 10}`"
-        " (the turning-circle backup, turning right); every other setting as the file has"
+        " (the turning-circle backup, turning right), with the sensor's sightings and"
+        " with `range: auto` (its view the backup's reach, the law's sensing unchanged);"
+        " every other setting as the file has"
         " it. The turn-rate bound the filter works in is the scenario's `max_turn_rate`:"
         " none in these files, so the filter's command is unbounded, as the published"
         " law's is; the basin is also run with a stated bound on every agent (the literal"

@@ -27,6 +27,7 @@ import numpy as np
 
 from ..laws import follower, leader
 from ..laws.angles import wrap
+from ..laws.safety import backup_reach
 from ..scenario.actuation import actuation_of
 from ..scenario.model import FollowerGains, LeaderGains, Scenario
 from ..scenario.target import is_moving, target_start
@@ -187,10 +188,11 @@ def _paper_setting(s: Scenario) -> list[dict[str, Any]]:
 
 
 def _backup_reach(s: Scenario) -> list[dict[str, Any]]:
-    """Issue 22: the backup barrier certifies a pair only if it is sensed while h >= 0.
-    h >= d - r - 2 (v_i + v_j) / W, so an agent whose sensing range reaches
-    r + 2 (v_i + v_j) / W (its speed and the fastest other's) senses every pair before
-    h can be negative; with a shorter range a pair may first be sensed uncertified."""
+    """Issue 22: the backup barrier certifies a pair only if the filter sees it while
+    h >= 0. h >= d - r - 2 (v_i + v_j) / W, so a filter whose view (``safety.range``,
+    else the agent's sensing range) reaches r + 2 (v_i + v_j) / W (its speed and the
+    fastest other's) sees every pair before h can be negative; with a shorter view a
+    pair may enter it uncertified, and the certificate does not hold for it."""
     agents = [a for a in s.all_agents if s.safety_for(a).filter == "backup"]
     if not agents:
         return []
@@ -200,17 +202,18 @@ def _backup_reach(s: Scenario) -> list[dict[str, Any]]:
         f = s.safety_for(a)
         w = f.turn_rate or a.max_turn_rate or getattr(s.max_turn_rate, a.role)
         fastest = max((b.speed for b in s.all_agents if b.id != a.id), default=0.0)
-        need = 2 * s.safety_radius * (1 + f.margin) + 2 * (a.speed + fastest) / w
-        have = a.sensor_range or default
+        need = backup_reach(a.speed, fastest, w, 2 * s.safety_radius * (1 + f.margin))
+        have = s.safety_view(a) or a.sensor_range or default
         if worst is None or have - need < worst[0] - worst[1]:
             worst = (have, need, a.id)
     assert worst is not None
     have, need, aid = worst
     return [_cond("backup_reach", have >= need, "every pair the backup filter must certify"
-                  " is sensed while its h >= 0 (sensing range >= r + 2 (v_i + v_j) / W)",
-                  agent=aid, sensing_range=have, required=need,
-                  hint="a pair first sensed with h < 0 is reported filter_uncertified and"
-                  " is outside the certificate; raise the sensing range or W")]
+                  " comes into its view while its h >= 0 (the filter's view >= r + 2 (v_i"
+                  " + v_j) / W)", agent=aid, view=have, required=need,
+                  hint="a pair entering the view with h < 0 is reported filter_uncertified"
+                  " and the certificate does not hold for it; set safety.range: auto (or"
+                  " raise W)")]
 
 
 def _stopped(stop: _Stop, t: float, before: str) -> dict[str, Any]:

@@ -90,7 +90,7 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 __all__ = ["BOUND", "NONE", "TIE", "Constraint", "Solution", "backup_constraint",
-           "barrier_constraint", "solve_turn_rate"]
+           "backup_reach", "barrier_constraint", "solve_turn_rate"]
 
 #: The side convention's threshold (relative to |p|): an approach symmetric to this
 #: tolerance has no side that the geometry prefers (module docstring).
@@ -213,6 +213,15 @@ def backup_constraint(px: float, py: float, gamma_j: float, speed_j: float,
     uy = (cy / c_len if c_len > 0.0 else 0.0) + (my / m_len if m_len > 0.0 else 0.0)
     a = (speed / turn) * (ux * math.cos(gamma) + uy * math.sin(gamma))
     return Constraint(a, k * h - a * turn, h, not h >= 0.0)
+
+
+def backup_reach(speed_i: float, speed_j: float, turn_rate: float, r: float) -> float:
+    """The distance (m) beyond which a pair's backup barrier cannot be negative:
+    r + 2 (v_i + v_j) / W. With rho = v / W the turning radius, |C| >= d - rho_i - rho_j
+    and |M| <= rho_i + rho_j, so h = |C| - |M| - r >= d - r - 2 (rho_i + rho_j) (issue 22;
+    tested against random states): a filter that sees every pair from this distance on
+    sees it while h >= 0."""
+    return r + 2.0 * (speed_i + speed_j) / turn_rate
 
 
 def solve_turn_rate(u: float, a: Sequence[float], b: Sequence[float],

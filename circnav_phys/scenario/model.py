@@ -31,6 +31,7 @@ from pydantic import BaseModel, Field, ValidationError
 
 from ..laws.gains import FollowerGains, LeaderGains
 from ..laws.registry import find_law, resolve_law_file
+from ..laws.safety import backup_reach
 from ..validation import (
     InputError,
     Issue,
@@ -264,6 +265,20 @@ class Scenario(_Model):
     def safety_for(self, agent: Agent) -> SafetyFilter:
         """The agent's safety filter: its own ``safety``, else the scenario's."""
         return agent.safety if agent.safety is not None else self.safety
+
+    def safety_view(self, agent: Agent) -> float | None:
+        """The distance (m) within which the agent's backup filter takes neighbours into
+        account (``safety.range``), None for its sensor's sightings. ``auto``: the
+        backup's reach for the scenario's two fastest agents (laws.safety.backup_reach,
+        with the agent's W and barrier radius) plus the distance they close in one step,
+        so that a pair's first step in view has h >= 0 (issue 22)."""
+        f = self.safety_for(agent)
+        if f.range != "auto":
+            return f.range
+        v = sorted((a.speed for a in self.all_agents), reverse=True)[:2] + [0.0]
+        w = f.turn_rate or agent.max_turn_rate or getattr(self.max_turn_rate, agent.role)
+        return (backup_reach(v[0], v[1], w, 2 * self.safety_radius * (1 + f.margin))
+                + (v[0] + v[1]) * self.dt)
 
     def configuration(self) -> str:
         """Which laws and safety filters the run's agents (entering ones included) have,

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from ..validation import StrictModel, added
 
@@ -54,6 +54,23 @@ class SafetyFilter(StrictModel):
     #: (h is then the pair's distance less r: docs/safety.md); a clockwise formation
     #: needs ``left``.
     turn: Literal["right", "left"] = added("right")
+    #: ``backup`` only (issue 22): the filter's view, the distance (m) within which it
+    #: takes neighbours into account. null: the sightings of the agent's own sensor (its
+    #: model, range and period), as before. A number, or ``auto``: the backup's reach for
+    #: the scenario (Scenario.safety_view), every present agent within it, its position,
+    #: heading and speed read exactly at every step, as a cooperative broadcast would give
+    #: them; the law senses as the scenario says either way. A choice: the certificate
+    #: needs every pair seen before its h can be negative (h >= d - r - 2 (v_i + v_j) /
+    #: W), and a sensor of the law's range need not reach that far (docs/safety.md).
+    range: Annotated[float, Field(gt=0, le=1e6)] | Literal["auto"] | None = added(None)
+
+    @model_validator(mode="after")
+    def _range_is_the_backups(self) -> SafetyFilter:
+        if self.range is not None and self.filter != "backup":
+            raise ValueError("safety.range is the backup filter's view; the cone filter"
+                             " reads its neighbours from the sensor (filter: backup, or"
+                             " leave range out)")
+        return self
 
     @property
     def enabled(self) -> bool:
@@ -67,9 +84,11 @@ def describe(law: str, safety: SafetyFilter) -> str:
         return f"law {law}"
     if safety.filter == "backup":
         w = "max_turn_rate" if safety.turn_rate is None else f"{safety.turn_rate:g} rad/s"
+        view = ("" if safety.range is None else ", view auto" if safety.range == "auto"
+                else f", view {safety.range:g} m")
         return (f"law {law} + safety backup (rate {safety.rate:g}/s, margin"
                 f" {safety.margin:g}, turning {safety.turn} at {w}"
-                + (", half shares" if safety.share == "half" else "") + ")")
+                + (", half shares" if safety.share == "half" else "") + view + ")")
     return (f"law {law} + safety {safety.filter} (rate {safety.rate:g}/s, margin"
             f" {safety.margin:g}, neighbours {safety.neighbour_motion}"
             + (", half shares" if safety.share == "half" else "") + ")")

@@ -163,20 +163,24 @@ class WorldArrays:
     def _safety_tables(self, n: int) -> None:
         """The safety filter's settings and counters per column (_kernels/safety.py). The
         backup's W is its ``turn_rate``, else the agent's bound (scenario/rules.py has
-        refused a backup without either)."""
+        refused a backup without either); its view is Scenario.safety_view (0: the
+        sensor's sightings)."""
         s = self.scenario
         self._saf_cfg = np.zeros((n, ksafety.N_CFG))
         for c, a in enumerate(self.agents):
             f = s.safety_for(a)
             backup = f.filter == "backup"
             w = (f.turn_rate or float(self.turn_limit[c])) if backup else 0.0
+            view = s.safety_view(a) if backup else None
             self._saf_cfg[c] = (1.0 if f.enabled else 0.0, f.rate, f.margin,
                                 1.0 if f.neighbour_motion == "turning" else 0.0,
                                 0.5 if f.share == "half" else 1.0,
                                 ksafety.K_BACKUP if backup else ksafety.K_CONE,
-                                -w if f.turn == "right" else w)
-        self._saf_acc = np.zeros((n, ksafety.N_ACC))
+                                -w if f.turn == "right" else w,
+                                0.0 if view is None else view)
+        self._saf_acc = np.zeros((n, ksafety.N_ACC + n))
         self._saf_acc[:, ksafety.A_FIRST] = np.nan
+        self._saf_acc[:, ksafety.A_ENTRY_T] = np.nan
         self._obs_at = np.full(n, -1, dtype=np.int64)
 
     def _actuation_tables(self, n: int) -> None:

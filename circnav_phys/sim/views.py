@@ -325,7 +325,12 @@ class WorldViews:
         is |filtered - law's command (after the turn-rate limit)| in rad/s.
         ``certified_start``: every pair each filtered agent sensed at its first filtered
         step had h >= 0 (outside the cone's radius too; issue 22), and
-        ``uncertified_start_agents`` the agents whose first step had not."""
+        ``uncertified_start_agents`` the agents whose first step had not.
+        ``certified_entries``: every neighbour entered each filtered agent's constraints
+        (at its first step, or later: a pair coming into the filter's view, issue 22)
+        certified, h >= 0; ``uncertified_entries`` counts those that did not (agent-
+        neighbour entries), ``first_uncertified_entry`` the first (time, agent), and
+        ``view`` is the filter's view (m; None: the sensor's sightings)."""
         s = self.scenario
         cols = [c for c in range(len(self.agents)) if self._saf_cfg[c, 0] > 0.0]
         if not cols:
@@ -338,6 +343,13 @@ class WorldViews:
             c0 = min(timed, key=lambda c: (acc[c, ksafety.A_FIRST], int(self.ids[c])))
             first = {"t": step_time(float(acc[c0, ksafety.A_FIRST]), s.dt),
                      "agent": int(self.ids[c0])}
+        entry = None
+        entered = [c for c in cols if not math.isnan(acc[c, ksafety.A_ENTRY_T])]
+        if entered:
+            c0 = min(entered, key=lambda c: (acc[c, ksafety.A_ENTRY_T], int(self.ids[c])))
+            entry = {"t": step_time(float(acc[c0, ksafety.A_ENTRY_T]), s.dt),
+                     "agent": int(self.ids[c0])}
+        views = [float(self._saf_cfg[c, ksafety.C_VIEW]) or None for c in cols]
         return {
             "configuration": s.configuration(),
             "agents": [int(self.ids[c]) for c in cols],
@@ -352,6 +364,10 @@ class WorldViews:
             "certified_start": not acc[cols, ksafety.A_START].any(),
             "uncertified_start_agents": [int(self.ids[c]) for c in cols
                                          if acc[c, ksafety.A_START] > 0.0],
+            "certified_entries": not acc[cols, ksafety.A_ENTRIES].any(),
+            "uncertified_entries": int(acc[cols, ksafety.A_ENTRIES].sum()),
+            "first_uncertified_entry": entry,
+            "view": views[0] if len(set(views)) == 1 else views,
         }
 
     def _target_path(self, times: FloatArray) -> FloatArray:

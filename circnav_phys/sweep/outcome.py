@@ -117,7 +117,7 @@ def run_sample(job: Mapping[str, Any]) -> dict[str, Any]:
                 "max_turn_rate_error", "duration_simulated", "singular_A_threshold",
                 "convergence", "window_start", "first_singular_time",
                 "min_margin_over_boundary", "min_A_over_A_star", "configuration",
-                "certified_start"):
+                "certified_start", "certified_entries"):
         row[key] = None
     row["seed"] = job["scenario"].get("seed")
     try:
@@ -156,6 +156,8 @@ def run_sample(job: Mapping[str, Any]) -> dict[str, Any]:
         worst_r, worst_u = final_errors(summary)
         # issue 22: every pair the filter sensed at the start had h >= 0 (None unfiltered)
         row["certified_start"] = (summary.get("safety") or {}).get("certified_start")
+        # ... and every pair that came into the filter's view later had h >= 0 too
+        row["certified_entries"] = (summary.get("safety") or {}).get("certified_entries")
         row["max_radius_error"] = worst_r if math.isfinite(worst_r) else None
         row["max_turn_rate_error"] = worst_u if math.isfinite(worst_u) else None
     except Exception as exc:  # noqa: BLE001 - a failing sample is an outcome, not a crash

@@ -105,7 +105,7 @@ def test_a_constraint_that_is_not_a_number_is_uncertified_never_feasible():
     # filter_uncertified event says why (extra2 U_NONFINITE)
     cfg = np.zeros((2, ksafety.N_CFG))
     cfg[0, [ksafety.C_ON, ksafety.C_RATE, ksafety.C_SHARE]] = 1.0
-    acc = np.zeros((2, ksafety.N_ACC))
+    acc = np.zeros((2, ksafety.N_ACC + 2))
     acc[:, ksafety.A_FIRST] = np.nan
     on = np.zeros((2, 8), dtype=np.bool_)
     events = np.zeros((4, 6))
@@ -114,11 +114,13 @@ def test_a_constraint_that_is_not_a_number_is_uncertified_never_feasible():
         acc[0, :] = 0.0
         on[:] = False
         w, n_ev = ksafety.filter_command(
-            0, 0.5, 10.0, 0.0, np.array([0.0, math.pi]), np.array([30.0, 30.0]), 3.0, cfg,
+            0, 0.5, 10.0, 0.0, np.zeros((2, 2)), np.ones(2, dtype=np.bool_),
+            np.array([0.0, math.pi]), np.array([30.0, 30.0]), 3.0, cfg,
             np.array([0, -1]), np.array([0, 1]), np.array([1]), np.array([[math.nan, 0.0]]),
-            np.array([[math.pi, 30.0, 0.0]]), acc, on, events, 0, np.empty(1), np.empty(1))
+            np.array([[math.pi, 30.0, 0.0]]), acc, on, events, 0, np.empty(2), np.empty(2),
+            np.empty((2, 2)))
         assert acc[0, ksafety.A_INFEASIBLE] == 1.0 and acc[0, ksafety.A_UNCERTIFIED] == 1.0
-        assert acc[0, ksafety.A_START] == 1.0
+        assert acc[0, ksafety.A_START] == 1.0 and acc[0, ksafety.A_ENTRIES] == 1.0
         assert n_ev == 1 and events[0, 2] == ksafety.MON_FILTER_UNCERTIFIED
         assert events[0, 5] == ksafety.U_NONFINITE and math.isnan(events[0, 3])
         assert w == 0.5  # the law's command, the nan constraint left out

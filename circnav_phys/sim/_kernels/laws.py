@@ -239,7 +239,8 @@ def guide(order: np.ndarray, law: np.ndarray, role: np.ndarray, pos: np.ndarray,
     delay, read here at a sample). ``law_a``/``law_v`` receive each paper follower's A
     and V of this step (nan where none was evaluated). ``safety`` (issue 14): the
     filter's settings, column -> observer index, the held sample's sightings (start,
-    columns, values, neighbour state) and counters, and the safety radius; an agent with
+    columns, values, neighbour state) and counters, the safety radius and which columns
+    are present (a filter's view, issue 22); an agent with
     the filter on has its limited command filtered (safety.filter_command). Returns
     (number of monitor events written, the column whose command was not finite or -1,
     that command); on a
@@ -252,14 +253,15 @@ def guide(order: np.ndarray, law: np.ndarray, role: np.ndarray, pos: np.ndarray,
     thr = scalars[3]
     dt = scalars[4]
     n_ev = 0
-    saf_cfg, obs_at, s_start, s_col, s_vals, s_nbr, saf_acc, radius = safety
+    saf_cfg, obs_at, s_start, s_col, s_vals, s_nbr, saf_acc, radius, present = safety
     filtering = False
     for c in order:
         if saf_cfg[c, 0] > 0.0:
             filtering = True
-    n_sc = s_col.shape[0] if filtering else 0
+    n_sc = max(s_col.shape[0], pos.shape[0]) if filtering else 0
     sc_a = np.empty(n_sc)
     sc_b = np.empty(n_sc)
+    sc_nb = np.empty((n_sc, 2))
     for c in order:
         if role[c] == ROLE_FOLLOWER and sampled and rate_from_body:
             if held_j[c] >= 0:
@@ -312,9 +314,10 @@ def guide(order: np.ndarray, law: np.ndarray, role: np.ndarray, pos: np.ndarray,
             value = math.copysign(limit[c], value)
             binds[c] += 1
         if saf_cfg[c, 0] > 0.0:
-            value, n_ev = filter_command(c, value, limit[c], t, gamma, speed, radius,
-                                         saf_cfg, obs_at, s_start, s_col, s_vals, s_nbr,
-                                         saf_acc, on, events, n_ev, sc_a, sc_b)
+            value, n_ev = filter_command(c, value, limit[c], t, pos, present, gamma,
+                                         speed, radius, saf_cfg, obs_at, s_start, s_col,
+                                         s_vals, s_nbr, saf_acc, on, events, n_ev, sc_a,
+                                         sc_b, sc_nb)
         u_cmd[c] = value
         if tau[c] > 0.0:
             w_rate[c], u[c] = lag_step(w_rate[c], value, dt, tau[c])

@@ -32,16 +32,23 @@ MON_FILTER_UNCERTIFIED = 6
 U_BACKUP, U_NONFINITE = 1, 2
 # Per-agent settings columns (cfg): enabled (0/1), rate k (1/s), margin (of 2 R_s),
 # neighbour_motion turning (0/1), the share of each constraint taken (1 or 0.5), the
-# barrier (K_CONE or K_BACKUP), the backup's signed turn rate s W (rad/s).
-C_ON, C_RATE, C_MARGIN, C_TURNING, C_SHARE, C_KIND, C_TURN = range(7)
-N_CFG = 7
+# barrier (K_CONE or K_BACKUP), the backup's signed turn rate s W (rad/s), the filter's
+# view (m; 0: the held sample's sightings, else every present agent within it, read
+# exactly: safety.range, issue 22).
+C_ON, C_RATE, C_MARGIN, C_TURNING, C_SHARE, C_KIND, C_TURN, C_VIEW = range(8)
+N_CFG = 8
 K_CONE, K_BACKUP = 0.0, 1.0
 # Per-agent counters (acc): filtered steps, active steps (command changed), infeasible
 # steps, sum |change| (rad/s), max |change| (rad/s), first infeasible time (s; nan),
-# uncertified steps (a sighting the barrier does not certify), and whether the agent's
-# first filtered step was uncertified (0/1: issue 22's certified start).
-A_STEPS, A_ACTIVE, A_INFEASIBLE, A_SUM, A_MAX, A_FIRST, A_UNCERTIFIED, A_START = range(8)
-N_ACC = 8
+# uncertified steps (a sighting the barrier does not certify), whether the agent's
+# first filtered step was uncertified (0/1: issue 22's certified start), how many
+# neighbours entered its view uncertified (the first step's included), and the time of
+# the first such entry (s; nan). Columns N_ACC + j (one per agent column j): whether j
+# was among the agent's constraints at its last filtered step (1/0), which is how an
+# entry into view is told from a neighbour already seen.
+(A_STEPS, A_ACTIVE, A_INFEASIBLE, A_SUM, A_MAX, A_FIRST, A_UNCERTIFIED, A_START,
+ A_ENTRIES, A_ENTRY_T) = range(10)
+N_ACC = 10
 # Sighting neighbour state (s_nbr columns) at the sample: heading (rad), speed (m/s),
 # turn rate (rad/s: the body's over the last step; 0 with neighbour_rate estimate).
 N_HEADING, N_SPEED, N_RATE = 0, 1, 2
@@ -160,67 +167,104 @@ def solve_turn_rate(u: float, a: np.ndarray, b: np.ndarray, m_count: int,
 
 
 @jit
-def filter_command(c: int, u: float, limit: float, t: float, gamma: np.ndarray,
-                   speed: np.ndarray, radius: float, cfg: np.ndarray, obs_at: np.ndarray,
+def filter_command(c: int, u: float, limit: float, t: float, pos: np.ndarray,
+                   present: np.ndarray, gamma: np.ndarray, speed: np.ndarray,
+                   radius: float, cfg: np.ndarray, obs_at: np.ndarray,
                    s_start: np.ndarray, s_col: np.ndarray, s_vals: np.ndarray,
                    s_nbr: np.ndarray, acc: np.ndarray, on: np.ndarray, events: np.ndarray,
-                   n_ev: int, a: np.ndarray, b: np.ndarray) -> tuple[float, int]:
+                   n_ev: int, a: np.ndarray, b: np.ndarray, nb: np.ndarray
+                   ) -> tuple[float, int]:
     """Agent ``c``'s command ``u`` (its law's, after the turn-rate limit ``limit``)
     through the filter: (the command to apply, n_ev).
 
-    The constraints come from every sighting of the held sample (``s_start``/``s_col``/
-    ``s_vals``: range and bearing as sensed; ``s_nbr``: the neighbour's heading, speed
-    and turn rate at the sample) and the agent's own heading and speed now. ``a``, ``b``: scratch
-    arrays at least as long as the agent's sightings. Counts the step in ``acc`` and
-    sets the ``filter_infeasible`` monitor (value: the violation in rad/s; extra
-    columns: the neighbours' columns in conflict, BOUND or NONE) and the
-    ``filter_uncertified`` one (a sighting the barrier does not certify: within the
-    cone's radius, or with a backup barrier h < 0; or a constraint that is not a number,
-    when the step is never feasible). The cone's barrier is that of ``barrier_constraint``
-    (its radius r, the cone of 2 R_s inside r), the backup's that of ``backup_constraint``
-    with the agent's share of k. ``A_START`` records whether the agent's first filtered
-    step sensed a pair with h < 0 or uncertified (issue 22)."""
-    ob = obs_at[c]
+    The neighbours: with no view (cfg C_VIEW = 0) every sighting of the held sample
+    (``s_start``/``s_col``/``s_vals``: range and bearing as sensed; ``s_nbr``: the
+    neighbour's heading, speed and turn rate at the sample); with a view, every present
+    agent within it, its position (``pos``), heading and speed now. The agent's own
+    heading and speed are now's. ``a``, ``b``: scratch arrays, ``nb`` (.., 2) scratch of
+    each constraint's column and range, all at least as long as the agent's sightings
+    and the number of columns. Counts the step in ``acc`` and sets the
+    ``filter_infeasible`` monitor (value: the violation in rad/s; extra columns: the
+    neighbours' columns in conflict, BOUND or NONE) and the ``filter_uncertified`` one
+    (a neighbour the barrier does not certify: within the cone's radius, or with a
+    backup barrier h < 0; or a constraint that is not a number, when the step is never
+    feasible). The cone's barrier is that of ``barrier_constraint`` (its radius r, the
+    cone of 2 R_s inside r), the backup's that of ``backup_constraint`` with the agent's
+    share of k. ``A_START`` records whether the agent's first filtered step had a
+    neighbour with h < 0 or uncertified, ``A_ENTRIES`` how many neighbours were so at
+    the step they entered its constraints (issue 22)."""
     m_count = 0
+    worst_m = -1  # the uncertified neighbour reported: the nearest
+    start_bad = False  # some neighbour with h < 0 or not certified (for A_START)
+    view = cfg[c, C_VIEW]
+    ob = obs_at[c]
+    r = 2.0 * radius * (1.0 + cfg[c, C_MARGIN])
+    k = cfg[c, C_RATE]
+    backup = cfg[c, C_KIND] == K_BACKUP
+    g = gamma[c]
+    v = speed[c]
+    vix = v * math.cos(g)
+    viy = v * math.sin(g)
+    n_q = 0
     first = 0
-    worst_q = -1  # the uncertified sighting reported: the nearest
-    start_bad = False  # some sighting with h < 0 or not certified (for A_START)
-    if ob >= 0:
+    if view > 0.0:
+        n_q = pos.shape[0]
+    elif ob >= 0:
         first = s_start[ob]
-        r = 2.0 * radius * (1.0 + cfg[c, C_MARGIN])
-        k = cfg[c, C_RATE]
-        backup = cfg[c, C_KIND] == K_BACKUP
-        g = gamma[c]
-        v = speed[c]
-        vix = v * math.cos(g)
-        viy = v * math.sin(g)
-        for q in range(first, s_start[ob + 1]):
-            rng = s_vals[q, 0]
-            brg = s_vals[q, 1]
-            gj = s_nbr[q, N_HEADING]
-            vj = s_nbr[q, N_SPEED]
+        n_q = s_start[ob + 1] - first
+    for q in range(n_q):
+        if view > 0.0:
+            j = q
+            if j == c or not present[j]:
+                continue
+            px = pos[j, 0] - pos[c, 0]
+            py = pos[j, 1] - pos[c, 1]
+            rng = math.hypot(px, py)
+            if not rng <= view:
+                continue
+            gj = gamma[j]
+            vj = speed[j]
+            wj_rate = 0.0
+        else:
+            j = s_col[first + q]
+            rng = s_vals[first + q, 0]
+            brg = s_vals[first + q, 1]
+            gj = s_nbr[first + q, N_HEADING]
+            vj = s_nbr[first + q, N_SPEED]
+            wj_rate = s_nbr[first + q, N_RATE]
             px = rng * math.cos(brg)
             py = rng * math.sin(brg)
-            if backup:
-                # the share applies to the class-K term: a (w - s W) + share k h >= 0
-                ca, cb, ch, inside = backup_constraint(px, py, gj, vj, g, v,
-                                                       cfg[c, C_TURN], r,
-                                                       k * cfg[c, C_SHARE])
-            else:
-                cj = math.cos(gj)
-                sj = math.sin(gj)
-                wj = vj * s_nbr[q, N_RATE] if cfg[c, C_TURNING] > 0.0 else 0.0
-                ca, cb, ch, inside = barrier_constraint(
-                    px, py, vj * cj - vix, vj * sj - viy, -wj * sj, wj * cj, g, v, r, k,
-                    2.0 * radius)
-                cb = cb * cfg[c, C_SHARE]  # a half share: a w >= -b / 2
-            if inside or not ch >= 0.0:
-                start_bad = True
-            if inside and (worst_q < 0 or rng < s_vals[worst_q, 0]):
-                worst_q = q
-            a[m_count] = ca
-            b[m_count] = cb
-            m_count += 1
+        if backup:
+            # the share applies to the class-K term: a (w - s W) + share k h >= 0
+            ca, cb, ch, inside = backup_constraint(px, py, gj, vj, g, v, cfg[c, C_TURN],
+                                                   r, k * cfg[c, C_SHARE])
+        else:
+            cj = math.cos(gj)
+            sj = math.sin(gj)
+            wj = vj * wj_rate if cfg[c, C_TURNING] > 0.0 else 0.0
+            ca, cb, ch, inside = barrier_constraint(
+                px, py, vj * cj - vix, vj * sj - viy, -wj * sj, wj * cj, g, v, r, k,
+                2.0 * radius)
+            cb = cb * cfg[c, C_SHARE]  # a half share: a w >= -b / 2
+        bad = inside or not ch >= 0.0
+        if bad:
+            start_bad = True
+        if inside and (worst_m < 0 or rng < nb[worst_m, 1]):
+            worst_m = m_count
+        seen = N_ACC + j
+        if acc[c, seen] == 0.0 and (bad or not (math.isfinite(ca) and math.isfinite(cb))):
+            acc[c, A_ENTRIES] += 1.0  # j enters the agent's constraints uncertified
+            if math.isnan(acc[c, A_ENTRY_T]):
+                acc[c, A_ENTRY_T] = t
+        a[m_count] = ca
+        b[m_count] = cb
+        nb[m_count, 0] = j
+        nb[m_count, 1] = rng
+        m_count += 1
+    for j in range(N_ACC, acc.shape[1]):
+        acc[c, j] = 0.0
+    for m in range(m_count):
+        acc[c, N_ACC + int(nb[m, 0])] = 1.0
     w, feasible, violation, c0, c1, finite = solve_turn_rate(u, a, b, m_count, limit)
     change = abs(w - u)
     if acc[c, A_STEPS] == 0.0 and (start_bad or not finite):
@@ -238,21 +282,19 @@ def filter_command(c: int, u: float, limit: float, t: float, gamma: np.ndarray,
             on[c, MON_FILTER_INFEASIBLE] = True
             # extra columns: the constraints in conflict (neighbour columns, BOUND, NONE)
             n_ev = event(events, n_ev, t, c, MON_FILTER_INFEASIBLE, violation,
-                         s_col[first + c0] if c0 >= 0 else c0,
-                         s_col[first + c1] if c1 >= 0 else c1)
+                         nb[c0, 0] if c0 >= 0 else c0, nb[c1, 0] if c1 >= 0 else c1)
     else:
         on[c, MON_FILTER_INFEASIBLE] = False
-    if worst_q >= 0 or not finite:
+    if worst_m >= 0 or not finite:
         acc[c, A_UNCERTIFIED] += 1.0
         if not on[c, MON_FILTER_UNCERTIFIED]:
             on[c, MON_FILTER_UNCERTIFIED] = True
             if not finite:
                 n_ev = event(events, n_ev, t, c, MON_FILTER_UNCERTIFIED, math.nan,
-                             s_col[first + c0] if c0 >= 0 else NONE, U_NONFINITE)
+                             nb[c0, 0] if c0 >= 0 else NONE, U_NONFINITE)
             else:
-                n_ev = event(events, n_ev, t, c, MON_FILTER_UNCERTIFIED,
-                             s_vals[worst_q, 0], s_col[worst_q],
-                             U_BACKUP if cfg[c, C_KIND] == K_BACKUP else NONE)
+                n_ev = event(events, n_ev, t, c, MON_FILTER_UNCERTIFIED, nb[worst_m, 1],
+                             nb[worst_m, 0], U_BACKUP if backup else NONE)
     else:
         on[c, MON_FILTER_UNCERTIFIED] = False
     return w, n_ev

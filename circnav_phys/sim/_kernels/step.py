@@ -184,18 +184,19 @@ def guide_phase(st: Any, start: int, stop: int) -> tuple[int, int, float]:
                  flags[F_RATE_BODY] == 1, flags[F_SAMPLED] == 1, flags[F_DELAY] > 0,
                  flags[F_RATE_NOW] == 1, st.law_a, st.law_v,
                  (st.saf_cfg, st.obs_at, st.s_start, st.s_col, st.s_vals, st.s_nbr,
-                  st.saf_acc, st.scalars[S_RADIUS]))
+                  st.saf_acc, st.scalars[S_RADIUS], st.present))
 
 
 @jit
 def filter_phase(st: Any, c: int, value: float) -> tuple[float, int]:
     """One agent's (limited) command through the safety filter: a law evaluated in
     Python goes through the same filter as a compiled one. Returns (command, events)."""
-    n_sc = st.s_col.shape[0]
-    return filter_command(c, value, st.limit[c], st.scalars[S_T], st.gamma, st.speed,
-                          st.scalars[S_RADIUS], st.saf_cfg, st.obs_at, st.s_start,
-                          st.s_col, st.s_vals, st.s_nbr, st.saf_acc, st.on, st.events, 0,
-                          np.empty(n_sc), np.empty(n_sc))
+    n_sc = max(st.s_col.shape[0], st.pos.shape[0])
+    return filter_command(c, value, st.limit[c], st.scalars[S_T], st.pos, st.present,
+                          st.gamma, st.speed, st.scalars[S_RADIUS], st.saf_cfg, st.obs_at,
+                          st.s_start, st.s_col, st.s_vals, st.s_nbr, st.saf_acc, st.on,
+                          st.events, 0, np.empty(n_sc), np.empty(n_sc),
+                          np.empty((n_sc, 2)))
 
 
 @jit
