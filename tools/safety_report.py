@@ -43,6 +43,7 @@ from circnav_phys.sweep.load import load_sweep  # noqa: E402
 from circnav_phys.sweep.outcome import classify, final_errors  # noqa: E402
 from circnav_phys.sweep.sample import sample_job  # noqa: E402
 from circnav_phys.sweep.spec import Classify  # noqa: E402
+from circnav_phys.sweep.store import LEGACY_OUTCOMES  # noqa: E402
 from circnav_phys.sweep.stats import wilson  # noqa: E402
 
 BASIN = ROOT / "scenarios" / "sweeps" / "case1_basin.yaml"
@@ -181,7 +182,7 @@ def _column(rs: list[dict[str, Any]]) -> dict[str, str]:
         return {key: "not measured" for _, key in ROWS} | {"rate": "nan"}
     ran = [r for r in rs if r["outcome"] not in ("invalid", "error")]
     contact = sum(r["outcome"] == "contact" for r in ran)
-    safe = sum(r["outcome"] == "converged_safe" for r in ran)
+    safe = sum(r["outcome"] == "converging" for r in ran)
     outcomes: dict[str, int] = {}
     for r in ran:
         outcomes[r["outcome"]] = outcomes.get(r["outcome"], 0) + 1
@@ -217,13 +218,13 @@ def _column(rs: list[dict[str, Any]]) -> dict[str, str]:
         "certified": contacts_in(certified) if steps else "-",
         "started": (f"{len(started)} of {len(ran)}" if steps else "-"),
         "started_contact": contacts_in(started) if steps else "-",
-        "started_safe": (_pct(sum(r["outcome"] == "converged_safe" for r in started),
+        "started_safe": (_pct(sum(r["outcome"] == "converging" for r in started),
                               len(started)) if steps else "-"),
         "entered": (f"{len(entered)} of {len(ran)}" if recorded else "not recorded")
         if steps else "-",
         "entered_contact": (contacts_in(entered) if recorded else "not recorded")
         if steps else "-",
-        "entered_safe": (_pct(sum(r["outcome"] == "converged_safe" for r in entered),
+        "entered_safe": (_pct(sum(r["outcome"] == "converging" for r in entered),
                               len(entered)) if recorded else "not recorded")
         if steps else "-",
         "change": (f"mean {sum(r['mean_change'] * r['steps'] for r in ran) / steps:.3g},"
@@ -237,7 +238,7 @@ def _column(rs: list[dict[str, Any]]) -> dict[str, str]:
 ROWS = [
     ("runs (samples not run: disks overlapping at t = 0)", "runs"),
     ("contact rate [95 % Wilson]", "contact"),
-    ("safe convergence (converged_safe) [95 % Wilson]", "safe"),
+    ("safe convergence (converging) [95 % Wilson]", "safe"),
     ("outcomes", "outcomes"),
     ("filter active (command changed)", "active"),
     ("filter_infeasible", "infeasible"),
@@ -283,7 +284,7 @@ def _aim(basin: list[dict[str, Any]]) -> list[str]:
     for bound in BOUNDS:
         part = [r for r in basin if r["bound"] == bound and r["outcome"] != "invalid"]
         lit = [r for r in part if r["config"] == "literal"]
-        lit_safe = sum(r["outcome"] == "converged_safe" for r in lit)
+        lit_safe = sum(r["outcome"] == "converging" for r in lit)
         where = "no bound" if bound is None else f"bound {bound:g} rad/s"
         for c in FILTERS:
             fil = [r for r in part if r["config"] == c]
@@ -294,7 +295,7 @@ def _aim(basin: list[dict[str, Any]]) -> list[str]:
             rest = [r for r in fil if not r.get("certified_start")]
             s_c = sum(r["outcome"] == "contact" for r in started)
             r_c = sum(r["outcome"] == "contact" for r in rest)
-            safe = sum(r["outcome"] == "converged_safe" for r in fil)
+            safe = sum(r["outcome"] == "converging" for r in fil)
             stay = ""
             if all("certified_entries" in r for r in fil):
                 kept = [r for r in fil if r.get("certified_entries")]
@@ -445,6 +446,8 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     if keep and args.rows.exists():
         rows = [json.loads(line) for line in args.rows.read_text().splitlines() if line]
+        for r in rows:  # rows written before the outcome's rename (issue 21) read as now
+            r["outcome"] = LEGACY_OUTCOMES.get(r["outcome"], r["outcome"])
     if not (keep and args.from_rows):
         done = {_key(r) for r in rows}
         jobs = [j for j in _jobs(n_basin) if _key(j) not in done]

@@ -30,9 +30,9 @@ def _row(i: int, config: str, outcome: str, certified: bool | None,
 
 def test_the_aim_counts_uncertified_starts_apart_and_names_what_was_not_measured():
     tool = _tool()
-    rows = [_row(0, "backup", "contact", False), _row(1, "backup", "converged_safe", True),
+    rows = [_row(0, "backup", "contact", False), _row(1, "backup", "converging", True),
             _row(2, "backup", "contact", True), _row(0, "literal", "contact", None),
-            _row(1, "literal", "converged_safe", None), _row(2, "literal", "contact", None)]
+            _row(1, "literal", "converging", None), _row(2, "literal", "contact", None)]
     text = tool.build_report(rows, 3)
     aim = next(line for line in text.splitlines()
                if line.startswith("- bound 10 rad/s, backup"))
@@ -51,7 +51,7 @@ def test_the_aim_counts_uncertified_starts_apart_and_names_what_was_not_measured
 def test_the_aim_counts_runs_whose_pairs_entered_the_view_uncertified_apart():
     tool = _tool()
     rows = [_row(0, "view", "contact", True, False),
-            _row(1, "view", "converged_safe", True, True),
+            _row(1, "view", "converging", True, True),
             _row(2, "view", "not_converged", True, True),
             _row(3, "view", "contact", False, False)]
     rows += [_row(i, "literal", "contact", None) for i in range(4)]
