@@ -43,8 +43,8 @@ from circnav_phys.sweep.load import load_sweep  # noqa: E402
 from circnav_phys.sweep.outcome import classify, final_errors  # noqa: E402
 from circnav_phys.sweep.sample import sample_job  # noqa: E402
 from circnav_phys.sweep.spec import Classify  # noqa: E402
-from circnav_phys.sweep.store import LEGACY_OUTCOMES  # noqa: E402
 from circnav_phys.sweep.stats import wilson  # noqa: E402
+from circnav_phys.sweep.store import LEGACY_OUTCOMES  # noqa: E402
 
 BASIN = ROOT / "scenarios" / "sweeps" / "case1_basin.yaml"
 PAPER = ROOT / "scenarios" / "paper"
