@@ -314,6 +314,40 @@ def _aim(basin: list[dict[str, Any]]) -> list[str]:
     return out
 
 
+def _view_control(basin: list[dict[str, Any]]) -> list[str]:
+    """Issue 22's control of the backup's residual contacts, sample by sample: of the
+    runs with the sensor's sightings (``backup``) that start certified and end in
+    contact, how many had a pair enter the filter's view uncertified before the
+    contact, and how the same samples end with the view of the backup's reach
+    (``view``), the law's sensing unchanged."""
+    out = []
+    for bound in BOUNDS:
+        part = [r for r in basin if r["bound"] == bound]
+        near = {r["name"]: r for r in part if r["config"] == "backup"}
+        wide = {r["name"]: r for r in part if r["config"] == "view"}
+        hit = [r for r in near.values() if r["outcome"] == "contact"
+               and r.get("certified_start") and "certified_entries" in r]
+        both = [r for r in hit if r["name"] in wide]
+        if not both:
+            continue
+        before = [r for r in both if not r["certified_entries"]
+                  and r.get("first_uncertified_entry") is not None
+                  and r["first_contact"] is not None
+                  and r["first_uncertified_entry"] <= r["first_contact"]]
+        outcomes: dict[str, int] = {}
+        for r in both:
+            o = wide[r["name"]]["outcome"]
+            outcomes[o] = outcomes.get(o, 0) + 1
+        where = "no bound" if bound is None else f"bound {bound:g} rad/s"
+        out.append(
+            f"- Control ({where}): of the {len(both)} runs of {LABELS['backup']} that start"
+            f" certified and end in contact (measured in both columns), {len(before)} had a"
+            " pair enter the filter's view with h < 0 at or before the first contact; the"
+            f" same samples with {LABELS['view']}: "
+            + ", ".join(f"{k} {v}" for k, v in sorted(outcomes.items())) + ".")
+    return out
+
+
 def _case_rows(rows: list[dict[str, Any]]) -> list[str]:
     out = ["| case | law | contacts (first, s) | min distance (m) | convergence |"
            " final radius error (m) | filter active / infeasible / uncertified"
@@ -404,7 +438,7 @@ def build_report(rows: list[dict[str, Any]], n_basin: int) -> str:
             *_basin_rows(part),
             "",
         ]
-    lines += ["### Against the issue's aim", "", *_aim(basin), ""]
+    lines += ["### Against the issue's aim", "", *_aim(basin), *_view_control(basin), ""]
     lines += [
         "## The paper's verbatim cases",
         "",

@@ -65,3 +65,18 @@ def test_the_aim_counts_runs_whose_pairs_entered_the_view_uncertified_apart():
                if line.startswith("- bound 10 rad/s, backup as before, view auto"))
     assert "stay certified (every pair h >= 0 when it entered the filter's view): 1 (aim:" \
         " 0, not met)" in aim
+
+
+def test_the_control_pairs_the_backups_contacts_with_the_view_of_its_reach():
+    tool = _tool()
+    rows = [_row(0, "backup", "contact", True, False), _row(1, "backup", "contact", True, True),
+            _row(2, "backup", "contact", False, False), _row(3, "backup", "converging", True, True),
+            _row(0, "view", "converging", True, True), _row(1, "view", "contact", True, True),
+            _row(2, "view", "contact", False, False), _row(3, "view", "converging", True, True)]
+    rows[0].update(first_uncertified_entry=6.2, first_contact=6.5)
+    rows[1].update(first_uncertified_entry=None, first_contact=3.0)
+    line = next(line for line in tool.build_report(rows, 4).splitlines()
+                if line.startswith("- Control (bound 10 rad/s)"))
+    assert "of the 2 runs of backup, right at 10 rad/s, half shares that start" in line
+    assert "1 had a pair enter the filter's view with h < 0 at or before" in line
+    assert line.endswith("view auto: contact 1, converging 1.")
