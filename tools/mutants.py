@@ -394,6 +394,22 @@ MUTANTS: tuple[Mutant, ...] = (
            "    return n * speed / (k * math.pi * d)", "    return n * speed / (k * d)",
            ("tests/laws/test_published_laws.py",),
            "the {n/d} polygon's radius n v / (k pi d) without pi"),
+    # ---- the backup filter's view (issue 22)
+    Mutant("backup_reach_half", "circnav_phys/laws/safety.py",
+           "    return r + 2.0 * (speed_i + speed_j) / turn_rate\n",
+           "    return r + (speed_i + speed_j) / turn_rate\n",
+           ("tests/laws/test_backup_reach.py",),
+           "the backup's reach with one turning radius per agent instead of two"),
+    Mutant("filter_entries_only_at_start", "circnav_phys/sim/_kernels/safety.py",
+           "        if acc[c, seen] == 0.0 and (bad or",
+           "        if acc[c, A_STEPS] == 0.0 and (bad or",
+           ("tests/sim/test_backup_view.py",),
+           "a pair entering the filter's view later is never counted uncertified"),
+    Mutant("filter_view_ignored", "circnav_phys/sim/_kernels/safety.py",
+           "    if view > 0.0:\n        n_q = pos.shape[0]\n",
+           "    if view > 1e300:\n        n_q = pos.shape[0]\n",
+           ("tests/sim/test_backup_view.py",),
+           "safety.range ignored: the filter reads the sensor's sightings whatever its view"),
 )
 
 
