@@ -398,7 +398,7 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("backup_reach_half", "circnav_phys/laws/safety.py",
            "    return r + 2.0 * (speed_i + speed_j) / turn_rate\n",
            "    return r + (speed_i + speed_j) / turn_rate\n",
-           ("tests/laws/test_backup_reach.py",),
+           ("tests/laws/test_backup_bound.py",),
            "the backup's reach with one turning radius per agent instead of two"),
     Mutant("filter_entries_only_at_start", "circnav_phys/sim/_kernels/safety.py",
            "        if acc[c, seen] == 0.0 and (bad or",
