@@ -424,10 +424,10 @@ MUTANTS: tuple[Mutant, ...] = (
             "test_filter_uncertified_names_the_nearest_sighting_inside_the_barrier",),
            "filter_uncertified names the farthest sighting inside r, not the nearest"),
     Mutant("infeasible_names_another_agents_sighting", "circnav_phys/sim/_kernels/safety.py",
-           "s_col[first + c0] if c0 >= 0 else c0,", "s_col[c0] if c0 >= 0 else c0,",
+           "nb[c0, 0] if c0 >= 0 else c0,", "c0 if c0 >= 0 else c0,",
            ("tests/sim/test_safety_inputs.py::"
             "test_filter_infeasible_names_the_constraints_the_readable_solution_has_in_conflict",),
-           "filter_infeasible names a conflict by the first observer's sightings"),
+           "filter_infeasible names a conflict by its constraint's index, not the neighbour's column"),
     Mutant("speed_noise_clip_reverses", "circnav_phys/scenario/actuation.py",
            "np.maximum(v * (1.0 + sd * z), 0.0)", "np.abs(v * (1.0 + sd * z))",
            ("tests/sim/test_beyond_world.py::"
@@ -576,6 +576,22 @@ MUTANTS: tuple[Mutant, ...] = (
            "    sys.setrecursionlimit(max(old, depth + frames))\n",
            ("tests/scenario/test_fuzz.py::test_nesting_is_refused_whatever_the_recursion_limit",),
            "the reader's nesting bound is the interpreter's recursion limit, which callers raise"),
+    # ---- the backup filter's view (issue 22)
+    Mutant("backup_reach_half", "circnav_phys/laws/safety.py",
+           "    return r + 2.0 * (speed_i + speed_j) / turn_rate\n",
+           "    return r + (speed_i + speed_j) / turn_rate\n",
+           ("tests/laws/test_backup_bound.py",),
+           "the backup's reach with one turning radius per agent instead of two"),
+    Mutant("filter_entries_only_at_start", "circnav_phys/sim/_kernels/safety.py",
+           "        if acc[c, seen] == 0.0 and (bad or",
+           "        if acc[c, A_STEPS] == 0.0 and (bad or",
+           ("tests/sim/test_backup_view.py",),
+           "a pair entering the filter's view later is never counted uncertified"),
+    Mutant("filter_view_ignored", "circnav_phys/sim/_kernels/safety.py",
+           "    if view > 0.0:\n        n_q = pos.shape[0]\n",
+           "    if view > 1e300:\n        n_q = pos.shape[0]\n",
+           ("tests/sim/test_backup_view.py",),
+           "safety.range ignored: the filter reads the sensor's sightings whatever its view"),
 )
 
 
