@@ -427,7 +427,7 @@ MUTANTS: tuple[Mutant, ...] = (
            "nb[c0, 0] if c0 >= 0 else c0,", "c0 if c0 >= 0 else c0,",
            ("tests/sim/test_safety_inputs.py::"
             "test_filter_infeasible_names_the_constraints_the_readable_solution_has_in_conflict",),
-           "filter_infeasible names a conflict by its constraint's index, not the neighbour's column"),
+           "filter_infeasible names a conflict by its constraint's index, not its column"),
     Mutant("speed_noise_clip_reverses", "circnav_phys/scenario/actuation.py",
            "np.maximum(v * (1.0 + sd * z), 0.0)", "np.abs(v * (1.0 + sd * z))",
            ("tests/sim/test_beyond_world.py::"
