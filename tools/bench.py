@@ -13,7 +13,12 @@ ratios. The figures and the command go in docs/performance.md.
    field, frozen in tests/corpus.py), the full step against a bare pymunk step over the
    same bodies; the growth of the cost per agent from 100 to 5,000.
 3. Sweeps: runs per minute of Case 1's admissible variant (10 s, ray-cast) through
-   ``circnav sweep`` with 1 and with 2 workers, and the speed-up, in the same run.
+   ``circnav sweep`` with 1 and with 2 workers, and the speed-up, in the same run; and
+   (issue 23) on 2 workers with the samples batched (the default batch size) against
+   each alone (``batch=1``), with the CPU time of every process of the sweep per run
+   over the CPU time of one run of the same sample alone (``simulate`` and its
+   summary in a warm process: the run's own work, without ``circnav run``'s start-up
+   and figures, which would flatter the sweep).
 4. Memory: the peak RSS of the 5,000-agent, 10 s run recording every 100 steps, in a
    fresh process started for it, read as the process's own high-water mark
    (``VmHWM``), not ``ru_maxrss``: Linux carries a parent's peak into a child across
@@ -57,6 +62,10 @@ TARGET_GROWTH = 1.3
 TARGET_RUNS_PER_MIN = 100.0
 TARGET_SPEEDUP = 1.8
 TARGET_PEAK_MB = 300.0
+# issue 23's
+TARGET_SWEEP_RUNS = 1000.0
+STRETCH_SWEEP_RUNS = 2000.0
+TARGET_SWEEP_CPU_RATIO = 0.25
 
 
 def _cpu(fn: Any, repeat: int) -> float:
@@ -147,18 +156,54 @@ def bench_field_period(n: int, steps: int, period: float) -> float:
     return _cpu(world.step, steps)
 
 
-def bench_sweep(workers: int, samples: int) -> float:
-    """Runs per minute of Case 1's admissible variant (10 s, ray-cast), wall time."""
+def _sweep_file(tmp: str, samples: int) -> Path:
+    spec = Path(tmp) / "s.yaml"
+    spec.write_text(f"base: {CASE1}\nsamples: {samples}\nseed: 0\n"
+                    "vary: {perturb_heading: {sd: 0.005}}\n")
+    return spec
+
+
+def bench_sweep(workers: int, samples: int, batch: int | None = 1) -> tuple[float, float]:
+    """Runs per minute (wall time) of Case 1's admissible variant (10 s, ray-cast), and
+    the CPU seconds per run of every process of the sweep (this one and its workers,
+    ``RUSAGE_CHILDREN`` once the pool has ended). ``batch`` as ``circnav sweep
+    --batch`` (None: its default)."""
     from circnav_phys.sweep import load_sweep, run_sweep
 
     with tempfile.TemporaryDirectory() as tmp:
-        spec = Path(tmp) / "s.yaml"
-        spec.write_text(f"base: {CASE1}\nsamples: {samples}\nseed: 0\n"
-                        "vary: {perturb_heading: {sd: 0.005}}\n")
-        sweep = load_sweep(spec)
+        sweep = load_sweep(_sweep_file(tmp, samples))
+        before = _cpu_all()
         t0 = time.perf_counter()
-        run_sweep(sweep, Path(tmp) / "out", workers=workers, figures=False)
-        return samples / (time.perf_counter() - t0) * 60.0
+        run_sweep(sweep, Path(tmp) / "out", workers=workers, figures=False, batch=batch)
+        wall = time.perf_counter() - t0
+        return samples / wall * 60.0, (_cpu_all() - before) / samples
+
+
+def _cpu_all() -> float:
+    """CPU seconds of this process and its finished children."""
+    import resource
+
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def single_run_cpu(repeat: int) -> float:
+    """CPU seconds of one sample of the sweep above run alone (run_sample: its check,
+    ``simulate`` and summary) in a warm process, the least of ``repeat``."""
+    from circnav_phys.sweep import load_sweep
+    from circnav_phys.sweep.outcome import run_sample
+    from circnav_phys.sweep.sample import sample_job
+
+    with tempfile.TemporaryDirectory() as tmp:
+        job = sample_job(load_sweep(_sweep_file(tmp, 4)), 1)
+    run_sample({**job, "scenario": {**job["scenario"], "duration": 0.01}})  # warm
+    best = math.inf
+    for _ in range(repeat):
+        t0 = time.process_time()
+        run_sample(job)
+        best = min(best, time.process_time() - t0)
+    return best
 
 
 def peak_rss_fresh(n: int, duration: float, dt: float, every: int) -> tuple[float, float]:
@@ -200,18 +245,9 @@ def _verdict(ok: bool) -> str:
     return "met" if ok else "MISSED"
 
 
-def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--quick", action="store_true", help="fewer steps and samples")
-    p.add_argument("--no-sweep", action="store_true")
-    p.add_argument("--no-memory", action="store_true")
-    p.add_argument("--no-startup", action="store_true")
-    args = p.parse_args()
-    q = args.quick
-    print(f"{os.cpu_count()} cores; CPU time (process_time) unless stated; numpy"
-          f" {np.__version__}, pymunk {pymunk.version}")
-    rows: list[tuple[str, str, str, str]] = []
 
+def _steps(rows: list[tuple[str, str, str, str]], q: bool) -> None:
+    """Items 1 and 2: N = 4 runs, the field's step against bare pymunk."""
     raycast = bench_case1("raycast", 1 if q else 3)
     ideal = bench_case1("ideal", 1 if q else 3)
     print(f"\nCase 1 admissible, N = 4, dt = 1 ms, 10 s: {raycast:,.0f} steps/s ray-cast"
@@ -251,17 +287,52 @@ def main() -> None:
     rows.append(("cost per agent, N = 100 -> 5000", f"<= x{TARGET_GROWTH}", f"x{growth:.2f}",
                  _verdict(growth <= TARGET_GROWTH)))
 
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--quick", action="store_true", help="fewer steps and samples")
+    p.add_argument("--no-sweep", action="store_true")
+    p.add_argument("--no-memory", action="store_true")
+    p.add_argument("--no-startup", action="store_true")
+    p.add_argument("--sweep-only", action="store_true",
+                   help="only the sweep figures (issue 23's batched sweep among them)")
+    args = p.parse_args()
+    if args.sweep_only:
+        args.no_memory = args.no_startup = True
+    q = args.quick
+    print(f"{os.cpu_count()} cores; CPU time (process_time) unless stated; numpy"
+          f" {np.__version__}, pymunk {pymunk.version}")
+    rows: list[tuple[str, str, str, str]] = []
+
+    if not args.sweep_only:
+        _steps(rows, q)
     if not args.no_sweep:
+        from circnav_phys.sweep.exec import batch_size
+
         samples = 16 if q else 48
-        one = bench_sweep(1, samples)
-        two = bench_sweep(2, samples)
+        one, _ = bench_sweep(1, samples)
+        two, cpu_two = bench_sweep(2, samples)
         speedup = two / one
-        print(f"\nsweep, Case 1 admissible (10 s, ray-cast), {samples} runs: {one:.0f} runs/min"
-              f" with 1 worker, {two:.0f} with 2 (x{speedup:.2f})")
+        print(f"\nsweep, Case 1 admissible (10 s, ray-cast), {samples} runs, each alone:"
+              f" {one:.0f} runs/min with 1 worker, {two:.0f} with 2 (x{speedup:.2f})")
         rows.append(("sweep, 2 workers", f">= {TARGET_RUNS_PER_MIN:g} runs/min",
                      f"{two:.0f} runs/min", _verdict(two >= TARGET_RUNS_PER_MIN)))
         rows.append(("sweep, 2-worker speed-up", f">= x{TARGET_SPEEDUP}", f"x{speedup:.2f}",
                      _verdict(speedup >= TARGET_SPEEDUP)))
+        size = batch_size(None, samples, 2, 4)
+        batched, cpu_batched = bench_sweep(2, samples, None)
+        alone = single_run_cpu(1 if q else 3)
+        ratio = cpu_batched / alone
+        print(f"sweep batched ({size} samples per batch, the default), 2 workers:"
+              f" {batched:.0f} runs/min ({batched / two:.2f}x each alone); CPU per run"
+              f" {cpu_batched:.3f} s batched, {cpu_two:.3f} s each alone; one sample run"
+              f" alone {alone:.3f} s (warm process, run_sample)")
+        rows.append(("sweep batched, 2 workers (issue 23)", f">= {TARGET_SWEEP_RUNS:,.0f}"
+                     f" runs/min (stretch {STRETCH_SWEEP_RUNS:,.0f})", f"{batched:.0f} runs/min",
+                     _verdict(batched >= TARGET_SWEEP_RUNS)))
+        rows.append(("sweep CPU per run / one run alone", f"<= {TARGET_SWEEP_CPU_RATIO:g}",
+                     f"{ratio:.2f} ({cpu_two / alone:.2f} each alone)",
+                     _verdict(ratio <= TARGET_SWEEP_CPU_RATIO)))
 
     if not args.no_memory:
         duration = 1.0 if q else 10.0

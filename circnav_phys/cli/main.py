@@ -124,6 +124,9 @@ def _parser() -> argparse.ArgumentParser:
                        help="local worker processes (default: all cores)")
     sweep.add_argument("--scheduler", default=None,
                        help="address of a Dask distributed scheduler, tcp://HOST:PORT")
+    sweep.add_argument("--batch", type=int, default=None, metavar="N",
+                       help="samples a worker steps together (the same rows; default:"
+                            " chosen from the samples, workers and agents; 1: each alone)")
     sweep.add_argument("--samples", type=int, default=None, metavar="N",
                        help="run only the first N samples of the design (a balanced prefix:"
                             " sample i is in cell i mod the number of cells)")

@@ -90,6 +90,9 @@ def _sweep(args: argparse.Namespace, stop: Callable[[], bool], say: Say) -> int:
     if args.workers is not None and args.workers < 1:
         _error("--workers must be >= 1")
         return EXIT_INVALID
+    if args.batch is not None and args.batch < 1:
+        _error("--batch must be >= 1")
+        return EXIT_INVALID
     if args.scheduler is not None and (problem := scheduler_problem(args.scheduler)):
         _error(f"--scheduler: {problem}")
         return EXIT_INVALID
@@ -108,7 +111,7 @@ def _sweep(args: argparse.Namespace, stop: Callable[[], bool], say: Say) -> int:
     try:
         run = run_sweep(sweep, Path(args.out), workers=args.workers, scheduler=args.scheduler,
                         progress=_show_progress(args.quiet), figures=not args.no_figures,
-                        samples=args.samples, stop_requested=stop,
+                        samples=args.samples, stop_requested=stop, batch=args.batch,
                         notify=lambda m: say(f"{_PROG}: {m}"))
     except SweepError as exc:
         print(exc, file=sys.stderr)
@@ -171,6 +174,7 @@ def _replay(args: argparse.Namespace, stop: Callable[[], bool], say: Say) -> int
 
     extra = [name for name, value in (("--scheduler", args.scheduler),
                                       ("--workers", args.workers),
+                                      ("--batch", args.batch),
                                       ("--samples", args.samples)) if value is not None]
     if extra:
         _error(f"--replay runs one sample here: {', '.join(extra)} does not apply")

@@ -147,15 +147,28 @@ class World(WorldArrays, WorldViews, WorldMembership, WorldInterventions, WorldC
         self._guide(commands)  # guide -> actuate: laws, turn-rate limits, monitors, velocities
         self.physics.drive(self.dt)
         self.physics.step(self.dt)  # physics
+        row, fill, event_due = self._plan_end()
+        self._end_step(*kstep.after_physics(self._st, row, fill), event_due)
+
+    # The step's stages after the physics, also called by sim.batch (which runs the
+    # compiled calls between them for a batch of worlds at once).
+
+    def _plan_end(self) -> tuple[int, bool, bool]:
+        """Before after_physics: the frame row the step's end goes in (-1: none), whether
+        to fill the previous row's command, and whether an event is due at the new time."""
         k_new = self.k + 1
         t_new = k_new * self.dt
         event_due = bool(self._pending) and self._pending[0][1].time <= t_new + 1e-12
         plan = None if event_due or not self._rec.due(k_new, self.u) else self._rec.row(k_new)
         self._scalars[kstate.S_T_NEW] = t_new
-        bad, n_close = kstep.after_physics(self._st, -1 if plan is None else plan[0],
-                                           False if plan is None else plan[1])
+        return (-1, False, event_due) if plan is None else (plan[0], plan[1], event_due)
+
+    def _end_step(self, bad: int, n_close: int, event_due: bool) -> None:
+        """After after_physics (its results): contacts, the tail, the clock, events."""
         if bad >= 0:
             self._stop_nonfinite_position(bad)
+        k_new = self.k + 1
+        t_new = k_new * self.dt
         n_oclose = kstep.swept_obstacles_phase(self._st) if self.obstacles else 0
         self._contacts(n_close, n_oclose)  # contacts (the swept tests ran above)
         if k_new % self._tail_stride == 0:
@@ -210,21 +223,37 @@ class World(WorldArrays, WorldViews, WorldMembership, WorldInterventions, WorldC
         follower whose fixed neighbour is out of range or hidden sees nothing (a
         ``neighbour_unseen`` event) and holds its turn rate.
         """
+        self._sense_begin()
+        sense = kstep.sense_raycast_phase if self._raycast else kstep.sense_ideal_phase
+        n_s = self._sensed(sense(self._st))
+        self._committed(*kstep.commit(self._st, n_s))
+
+    # _sense's stages, also called by sim.batch around its compiled calls.
+
+    def _sense_begin(self) -> None:
         self._sensed_k = self.k
         self._next_sense = self.t + self.scenario.sensor.period
         self._scalars[kstate.S_T] = self.t
         self._flags[kstate.F_GIVEN] = self._unlimited_candidates()
+
+    def _sensed(self, n_s: int) -> int:
+        """After the sensing kernel returned ``n_s``: while a buffer was too small, grow it
+        and sense again; then the noise. Returns the number of sightings."""
         sense = kstep.sense_raycast_phase if self._raycast else kstep.sense_ideal_phase
-        while (n_s := sense(self._st)) < 0:  # a buffer was too small: grow it
+        while n_s < 0:  # a buffer was too small: grow it
             if n_s == kstep.CANDIDATES_TOO_MANY:
                 self._cand_cols = np.zeros(2 * self._cand_cols.size, dtype=np.int64)
             else:
                 self._grow_sightings(2 * self._s_col.size)
             self._state()
             self._flags[kstate.F_GIVEN] = self._unlimited_candidates()
+            n_s = sense(self._st)
         if self.sensing.noisy and n_s:
             self.sensing.add_noise(self._s_vals[:n_s])
-        n_order, n_ev, n_sw = kstep.commit(self._st, n_s)
+        return n_s
+
+    def _committed(self, n_order: int, n_ev: int, n_sw: int) -> None:
+        """After commit: its events, the Python laws' places in the order, switches."""
         if n_ev:
             self._log_events(n_ev)
         if n_order >= 0 and self._python:
@@ -235,9 +264,11 @@ class World(WorldArrays, WorldViews, WorldMembership, WorldInterventions, WorldC
     def _unlimited_candidates(self) -> bool:
         """Many agents and unlimited ranges: the candidates come from a k-d tree (the
         nearest UNLIMITED_K, sensor.py), filled in here; False if the kernel finds them."""
+        if self._live.size <= DENSE_MAX:
+            return False
         obs = self._obs
         reach = self.ranges[obs]
-        if self._live.size <= DENSE_MAX or np.isfinite(reach).all():
+        if np.isfinite(reach).all():
             return False
         wanted = np.full(obs.size, -1, dtype=np.int64)
         if self.scenario.topology == "static":
@@ -294,11 +325,7 @@ class World(WorldArrays, WorldViews, WorldMembership, WorldInterventions, WorldC
             for at in [*outside, None]:
                 stop = int(self._flags[kstate.F_N_ORDER]) if at is None else at
                 if stop > start:
-                    n_ev, bad, value = kstep.guide_phase(self._st, start, stop)
-                    if n_ev:
-                        self._log_events(n_ev)
-                    if bad >= 0:
-                        self._stop_nonfinite_command(bad, value)
+                    self._guided(*kstep.guide_phase(self._st, start, stop))
                 if at is not None:
                     c = int(self._order[at])
                     if commands and c in commands:
@@ -309,13 +336,24 @@ class World(WorldArrays, WorldViews, WorldMembership, WorldInterventions, WorldC
         finally:
             if cols.size:
                 self._law[cols] = laws
+        self._draw_speeds()
+        kstep.actuate_phase(self._st)
+
+    def _guided(self, n_ev: int, bad: int, value: float) -> None:
+        """After a guide_phase call: its events; a non-finite command ends the run."""
+        if n_ev:
+            self._log_events(n_ev)
+        if bad >= 0:
+            self._stop_nonfinite_command(bad, value)
+
+    def _draw_speeds(self) -> None:
+        """With speed noise, the step's speeds (before actuate_phase)."""
         if self._noisy.size:
             live = self._noisy[self.present[self._noisy]]
             z = self._act_rng.standard_normal(live.size)  # type: ignore[union-attr]
             # actuation.noisy_speed for each: v (1 + sd z), clipped at 0
             self._v_act[live] = np.maximum(self.speed[live] * (1.0 + self._speed_sd[live] * z),
                                            0.0)
-        kstep.actuate_phase(self._st)
 
     def _stop_nonfinite_command(self, c: int, value: float) -> None:
         aid = int(self.ids[c])

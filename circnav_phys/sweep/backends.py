@@ -26,10 +26,10 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from ..validation import Issue
-from .outcome import run_sample
+from .outcome import run_batch, run_sample
 from .spec import SweepError
 
-__all__ = ["POLL", "SweepFailure", "run_dask", "run_local", "scheduler_problem"]
+__all__ = ["POLL", "SweepFailure", "batches", "run_dask", "run_local", "scheduler_problem"]
 
 #: s: how often a waiting parent looks at the stop request (the stop latency's floor).
 POLL = 0.2
@@ -48,6 +48,19 @@ StopFn = Callable[[], bool]
 class SweepFailure(RuntimeError):
     """The sweep could not go on for a reason outside its input (a worker died, the
     scheduler is unreachable or was lost); the message says which, for a person."""
+
+
+def batches(jobs: Iterable[Row], size: int) -> Iterator[list[Row]]:
+    """The jobs in consecutive batches of ``size`` (the last may be shorter)."""
+    it = iter(jobs)
+    while chunk := list(itertools.islice(it, size)):
+        yield chunk
+
+
+def _run_jobs(jobs: list[Row]) -> list[Row]:
+    """A worker's task: one sample alone (the per-sample path), or a batch stepped
+    together (outcome.run_batch)."""
+    return [run_sample(jobs[0])] if len(jobs) == 1 else run_batch(jobs)
 
 
 # ------------------------------------------------------------------ local pool
@@ -80,7 +93,7 @@ def _dead_worker_message(pool: ProcessPoolExecutor) -> str:
     return f"a worker process died{how}; its sample and those in flight were not finished"
 
 
-def _end_pool(pool: ProcessPoolExecutor, pending: Iterable[Future[Row]]) -> None:
+def _end_pool(pool: ProcessPoolExecutor, pending: Iterable[Future[list[Row]]]) -> None:
     """Cancel what is queued, SIGKILL the workers (whatever they are doing or have
     inherited), then let the pool notice and shut down."""
     for f in pending:
@@ -92,25 +105,28 @@ def _end_pool(pool: ProcessPoolExecutor, pending: Iterable[Future[Row]]) -> None
     pool.shutdown(wait=True, cancel_futures=True)
 
 
-def run_local(jobs: Iterable[Row], workers: int, on_row: OnRow, stop: StopFn) -> None:
-    """Run ``jobs`` on ``workers`` processes, at most ``2 * workers`` queued at once.
+def run_local(jobs: Iterable[Row], workers: int, on_row: OnRow, stop: StopFn,
+              batch: int = 1) -> None:
+    """Run ``jobs`` on ``workers`` processes, in batches of ``batch`` samples stepped
+    together (1: each alone), at most ``2 * workers`` batches queued at once.
 
     Returns when every job has a row or ``stop()`` is true; raises :class:`SweepFailure`
     if a worker dies (unless a stop request explains it).
     """
     pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_init)
-    pending: set[Future[Row]] = set()
-    it: Iterator[Row] = iter(jobs)
+    pending: set[Future[list[Row]]] = set()
+    it = batches(jobs, batch)
     finished = False
     try:
-        for job in itertools.islice(it, 2 * workers):
-            pending.add(pool.submit(run_sample, job))
+        for chunk in itertools.islice(it, 2 * workers):
+            pending.add(pool.submit(_run_jobs, chunk))
         while pending and not stop():
             done, pending = wait(pending, timeout=POLL, return_when=FIRST_COMPLETED)
             broken = False
             for f in done:  # keep every row that did finish before reporting a break
                 if f.exception() is None:
-                    on_row(f.result())
+                    for row in f.result():
+                        on_row(row)
                 else:
                     broken = True
             if broken:
@@ -121,7 +137,7 @@ def run_local(jobs: Iterable[Row], workers: int, on_row: OnRow, stop: StopFn) ->
             for _ in done:
                 following = next(it, None)
                 if following is not None:
-                    pending.add(pool.submit(run_sample, following))
+                    pending.add(pool.submit(_run_jobs, following))
         finished = not pending
     except BrokenProcessPool:  # submit() on a pool that broke between two waits
         if not stop():
@@ -180,8 +196,10 @@ def _connect(client_type: Any, address: str, stop: StopFn) -> Any:
     return box["client"]
 
 
-def run_dask(jobs: Iterable[Row], address: str, on_row: OnRow, stop: StopFn) -> None:
-    """Run ``jobs`` on the Dask cluster whose scheduler is at ``address``.
+def run_dask(jobs: Iterable[Row], address: str, on_row: OnRow, stop: StopFn,
+             batch: int = 1) -> None:
+    """Run ``jobs`` on the Dask cluster whose scheduler is at ``address``, in batches of
+    ``batch`` samples stepped together (1: each alone).
 
     The connection timeout is Dask's (``distributed.comm.timeouts.connect``, 30 s by
     default). Raises :class:`SweepFailure` if the scheduler cannot be reached or is lost.
@@ -196,7 +214,7 @@ def run_dask(jobs: Iterable[Row], address: str, on_row: OnRow, stop: StopFn) -> 
     if client is None:
         return
     with client:
-        pending = set(client.map(run_sample, list(jobs), pure=False))
+        pending = set(client.map(_run_jobs, list(batches(jobs, batch)), pure=False))
         try:
             while pending and not stop():
                 try:
@@ -209,12 +227,13 @@ def run_dask(jobs: Iterable[Row], address: str, on_row: OnRow, stop: StopFn) -> 
                                        f" {type(exc).__name__}: {exc}") from None
                 for f in done:
                     try:
-                        row = f.result()
+                        rows = f.result()
                     except Exception as exc:  # noqa: BLE001 - run_sample never raises: the
                         # cluster failed it (its worker was killed, the scheduler is gone)
                         raise SweepFailure(f"the Dask cluster at {address} failed a sample:"
                                            f" {type(exc).__name__}: {exc}") from None
-                    on_row(row)
+                    for row in rows:
+                        on_row(row)
         finally:
             if pending:
                 try:

@@ -22,7 +22,7 @@ from .sample import prefix_note, sample_job
 from .spec import LoadedSweep, SweepError
 from .store import ROWS_FILE, RowLog, claimed, prepare_out
 
-__all__ = ["SweepRun", "format_duration", "run_sweep"]
+__all__ = ["SweepRun", "batch_size", "format_duration", "run_sweep"]
 
 
 @dataclass(frozen=True)
@@ -97,6 +97,23 @@ def local_workers(asked: int | None, todo: int,
     return capped
 
 
+#: Samples a worker steps together at most (*choice*: measured in docs/performance.md,
+#: the gain per sample levels off well before; a batch's rows arrive together).
+BATCH_MAX = 16
+#: Agents in one batch at most, over its samples' starting agents (*choice*: a batch
+#: saves the call from Python per sample and phase, which matters for small runs; a large
+#: run's step is its own work, and its memory would be held once per sample).
+BATCH_AGENTS = 256
+
+
+def batch_size(asked: int | None, todo: int, workers: int, agents: int) -> int:
+    """Samples per batch: ``asked``, or at most :data:`BATCH_MAX`, at most
+    :data:`BATCH_AGENTS` agents, and few enough that every worker gets two batches."""
+    if asked is not None:
+        return asked
+    return max(1, min(BATCH_MAX, todo // (2 * workers), BATCH_AGENTS // max(agents, 1)))
+
+
 def run_sweep(
     sweep: LoadedSweep,
     out: Path,
@@ -109,6 +126,7 @@ def run_sweep(
     samples: int | None = None,
     stop_requested: Callable[[], bool] | None = None,
     notify: Callable[[str], None] | None = None,
+    batch: int | None = None,
 ) -> SweepRun:
     """Run the unfinished samples of ``sweep`` into ``out``, then write the table,
     ``sweep_summary.json`` and the figures of the finished ones.
@@ -118,7 +136,8 @@ def run_sweep(
     outputs cover those; ``limit`` runs at most that many now. ``stop_requested()`` is
     polled (a signal handler's flag); Ctrl-C (KeyboardInterrupt) stops as well.
     ``notify`` receives, for a prefix, how balanced it is, and the time estimate, once,
-    after the first samples finish.
+    after the first samples finish. ``batch``: samples a worker steps together
+    (sim.batch; the same rows), default :func:`batch_size`'s choice; 1 runs each alone.
     Raises :class:`SweepError` (before ``out`` is touched where it can) for an unusable
     scheduler address, ``samples`` or ``out``.
     """
@@ -128,6 +147,10 @@ def run_sweep(
                                 or workers < 1):
         raise SweepError([Issue("workers", f"must be a whole number >= 1 (None: one per"
                                 f" core), got {workers!r}")], "circnav sweep")
+    if batch is not None and (isinstance(batch, bool) or not isinstance(batch, int)
+                              or batch < 1):
+        raise SweepError([Issue("batch", f"must be a whole number >= 1 (None: chosen"
+                                f" automatically), got {batch!r}")], "circnav sweep")
     n = sweep.spec.samples if samples is None else samples
     if not 1 <= n <= sweep.spec.samples:
         raise SweepError([Issue("--samples", f"must be in 1..{sweep.spec.samples} (the"
@@ -138,6 +161,8 @@ def run_sweep(
         if limit is not None:
             todo = todo[:limit]
         n_workers = local_workers(workers, len(todo), notify)
+        size = batch_size(batch, len(todo), 8 if scheduler else n_workers,
+                          len(sweep.base.get("agents") or []))
         stop = stop_requested or (lambda: False)
         if notify is not None and n < sweep.spec.samples:
             notify(prefix_note(sweep, n))
@@ -187,9 +212,9 @@ def run_sweep(
                 if not todo or stop():
                     pass
                 elif scheduler:
-                    run_dask(jobs, scheduler, on_row, stop)
+                    run_dask(jobs, scheduler, on_row, stop, size)
                 else:
-                    run_local(jobs, n_workers, on_row, stop)
+                    run_local(jobs, n_workers, on_row, stop, size)
         except KeyboardInterrupt:
             interrupted = True
         except SweepFailure as exc:
@@ -205,7 +230,8 @@ def run_sweep(
         stopped = "interrupted" if interrupted else failure
         outputs = write_outputs(sweep, out, rows, complete=complete, figures=figures, prefix=n,
                                 execution={"workers": None if scheduler else n_workers,
-                                           "scheduler": scheduler, "ran_now": ran,
+                                           "scheduler": scheduler, "batch": size,
+                                           "ran_now": ran,
                                            "wall_time_now": time.perf_counter() - start,
                                            "stopped": stopped})
         return SweepRun(rows, ran, complete, interrupted, tuple(outputs.files), failure,

@@ -28,13 +28,13 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from ..scenario.model import ScenarioError, scenario_from_mapping
 from .spec import Classify
 
-__all__ = ["classify", "convergence_columns", "final_errors", "run_sample"]
+__all__ = ["classify", "convergence_columns", "final_errors", "run_batch", "run_sample"]
 
 
 #: The convergence verdict of a completed run without contact -> the sweep outcome.
@@ -101,14 +101,12 @@ def final_errors(summary: Mapping[str, Any]) -> tuple[float, float]:
     return worst_r, worst_u
 
 
-def run_sample(job: Mapping[str, Any]) -> dict[str, Any]:
-    """Validate, check and run one sample; never raises (an exception is its outcome)."""
+def _begin(job: Mapping[str, Any]) -> tuple[dict[str, Any], Any]:
+    """A sample's row before its run: validated and checked. Returns (the row, the
+    scenario to run, or None when the row is final: ``invalid``, or ``error`` if the
+    check raised)."""
     from ..analysis.checks import check_scenario
-    from ..results.summary import summary_dict
-    from ..sim.world import simulate
-    from ..version import version
 
-    start = time.perf_counter()
     row: dict[str, Any] = {"index": job["index"], "outcome": "error", "message": "",
                            **{f"param:{k}": v for k, v in job["params"].items()}}
     for key in ("seed", "status", "admissible", "failed_conditions", "contacts",
@@ -125,8 +123,7 @@ def run_sample(job: Mapping[str, Any]) -> dict[str, Any]:
     except ScenarioError as exc:
         row["outcome"] = "invalid"
         row["message"] = "; ".join(f"{i.path}: {i.message}" for i in exc.issues)
-        row["wall_time"] = time.perf_counter() - start
-        return row
+        return row, None
     row["configuration"] = scenario.configuration()
     try:
         report = check_scenario(scenario)
@@ -138,7 +135,18 @@ def run_sample(job: Mapping[str, Any]) -> dict[str, Any]:
                if c["counted"] and not c["holds"]]
             + [f"run:{c['name']}" for c in report["run_conditions"]
                if c["counted"] and not c["holds"]])
-        result = simulate(scenario, stop_on_contact=bool(job["stop_on_contact"]))
+    except Exception as exc:  # noqa: BLE001 - a failing sample is an outcome, not a crash
+        row["message"] = f"{type(exc).__name__}: {exc}"
+        return row, None
+    return row, scenario
+
+
+def _finish(row: dict[str, Any], job: Mapping[str, Any], scenario: Any, result: Any) -> None:
+    """The row's outcome and columns from the run's result."""
+    from ..results.summary import summary_dict
+    from ..version import version
+
+    try:
         thresholds = Classify.model_validate(job["classify"])
         summary = summary_dict(result, version(), scenario, thresholds.tolerances())
         row["outcome"], row["message"] = classify(summary)
@@ -161,5 +169,51 @@ def run_sample(job: Mapping[str, Any]) -> dict[str, Any]:
     except Exception as exc:  # noqa: BLE001 - a failing sample is an outcome, not a crash
         row["outcome"] = "error"
         row["message"] = f"{type(exc).__name__}: {exc}"
+
+
+def run_sample(job: Mapping[str, Any]) -> dict[str, Any]:
+    """Validate, check and run one sample; never raises (an exception is its outcome)."""
+    from ..sim.world import simulate
+
+    start = time.perf_counter()
+    row, scenario = _begin(job)
+    if scenario is not None:
+        try:
+            result = simulate(scenario, stop_on_contact=bool(job["stop_on_contact"]))
+        except Exception as exc:  # noqa: BLE001 - a failing sample is an outcome, not a crash
+            row["outcome"] = "error"
+            row["message"] = f"{type(exc).__name__}: {exc}"
+        else:
+            _finish(row, job, scenario, result)
     row["wall_time"] = time.perf_counter() - start
     return row
+
+
+def run_batch(jobs: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """Samples of one sweep run together (sim.batch.simulate_batch): the rows
+    :func:`run_sample` gives each, in order, except ``wall_time``: each row's own
+    the batch's wall time shared equally over its samples. Never raises;
+    if the batched run itself raises, every sample of it is run alone instead (so a
+    sample that fails says why in its own row, as alone)."""
+    from ..sim.batch import simulate_batch
+
+    if not jobs:
+        return []
+    start = time.perf_counter()
+    begun = [_begin(job) for job in jobs]
+    runs = [k for k, (_, scenario) in enumerate(begun) if scenario is not None]
+    stop = {bool(jobs[k]["stop_on_contact"]) for k in runs}
+    try:
+        if len(stop) > 1:
+            raise ValueError("a batch of samples with and without stop_on_contact")
+        results = simulate_batch([begun[k][1] for k in runs], stop_on_contact=stop.pop()
+                                 if stop else False)
+    except Exception:  # noqa: BLE001 - the samples, alone, say what failed
+        return [run_sample(job) for job in jobs]
+    rows = [row for row, _ in begun]
+    for k, result in zip(runs, results, strict=True):
+        _finish(rows[k], jobs[k], begun[k][1], result)
+    share = (time.perf_counter() - start) / len(jobs)
+    for row in rows:
+        row["wall_time"] = share
+    return rows

@@ -1,0 +1,95 @@
+"""Runs stepped together (sim.batch.simulate_batch) are, bit for bit, the runs alone: with
+noise, delays, obstacles, filters, lag, solid contacts, agents entering and leaving, a
+pair that touches early (and leaves the batch while the others go on), and a Python law
+(stepped alone)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+
+from circnav_phys.scenario.model import scenario_from_mapping
+from circnav_phys.sim import batch as sbatch
+from circnav_phys.sim.batch import simulate_batch, solo_reason
+from circnav_phys.sim.world import World, simulate
+from tests.sim.batch_cases import differences, mixed
+
+
+def _spy(monkeypatch: pytest.MonkeyPatch) -> list[int]:
+    """The number of worlds in each batched after_physics call."""
+    sizes: list[int] = []
+    real = sbatch.kbatch.after_physics_all
+
+    def spy(states: Any, idx: np.ndarray, *rest: Any) -> None:
+        sizes.append(idx.size)
+        real(states, idx, *rest)
+
+    monkeypatch.setattr(sbatch.kbatch, "after_physics_all", spy)
+    return sizes
+
+
+def _same_as_alone(mappings: list[dict[str, Any]], stop_on_contact: bool = True) -> list[Any]:
+    scenarios = [scenario_from_mapping(m) for m in mappings]
+    together = simulate_batch(scenarios, stop_on_contact=stop_on_contact)
+    for k, (s, r) in enumerate(zip(scenarios, together, strict=True)):
+        alone = simulate(s, stop_on_contact=stop_on_contact)
+        assert differences(alone, r) == [], f"run {k} ({s.name}) differs from alone"
+    return together
+
+
+def test_a_batch_of_every_feature_gives_each_run_as_alone(monkeypatch):
+    sizes = _spy(monkeypatch)
+    mappings = mixed(28)
+    results = _same_as_alone(mappings)
+    assert sizes and max(sizes) >= 20  # batched, not stepped one by one
+    statuses = [r.status for r in results]
+    assert statuses.count("completed") >= 18
+    # the features did their part: contacts, monitor events, an agent entering
+    assert sum(len(r.contacts) for r in results) >= 2
+    assert sum(len(r.monitors) for r in results) >= 1
+    assert any(r.ids.size == 5 for r in results)
+
+
+def test_a_run_touching_early_leaves_while_the_others_go_on(monkeypatch):
+    sizes = _spy(monkeypatch)
+    mappings = mixed(42)  # the 13th is the head-on pair, touching at ~0.24 s
+    keep = [mappings[12]] + [mappings[k] for k in (0, 14, 28)]  # Case 1's, unchanged
+    assert keep[0]["name"] == "head-on"
+    for m in keep:
+        m["sensor"] = {**m["sensor"], "model": "ideal"}  # one batch: one sensing kernel
+        m["duration"] = 0.5
+    results = _same_as_alone(keep)
+    head, rest = results[0], results[1:]
+    assert head.status == "aborted" and head.contacts
+    assert 0.2 < head.duration_simulated < 0.3
+    assert all(r.status == "completed" and r.duration_simulated == pytest.approx(0.5)
+               for r in rest)
+    assert sizes[0] == 4 and sizes[-1] == 3  # it left; the three went on together
+
+
+def test_without_stop_on_contact_a_touching_run_goes_on():
+    head = [m for m in mixed(13) if m.get("name") == "head-on"][0]
+    head["duration"] = 0.4
+    results = _same_as_alone([head, {**head, "seed": 5}], stop_on_contact=False)
+    assert all(r.status == "completed" and r.contacts for r in results)
+
+
+def test_a_python_law_is_stepped_alone():
+    m = [m for m in mixed(14) if m["agents"][0].get("law") == "gvf_circle"][0]
+    assert solo_reason(World(scenario_from_mapping(m))) == "a law evaluated in Python"
+    assert solo_reason(World(scenario_from_mapping(mixed(1)[0]))) is None
+    _same_as_alone([m, mixed(1)[0]])
+
+
+def test_an_empty_batch_and_a_batch_of_one():
+    assert simulate_batch([]) == []
+    _same_as_alone(mixed(1))
+
+
+@pytest.mark.slow
+def test_a_few_hundred_runs_in_batches_are_the_runs_alone():
+    mappings = mixed(280, duration=1.0)
+    for start in range(0, len(mappings), 16):
+        _same_as_alone(mappings[start:start + 16])
