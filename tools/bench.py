@@ -188,6 +188,34 @@ def _cpu_all() -> float:
     return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
 
 
+def batch_cpu(rounds: int, sizes: tuple[int, ...] = (4, 8, 16)) -> dict[str, float]:
+    """CPU seconds per run in one warm process: 8 samples of the sweep above run alone
+    (run_sample), and batches of each size (run_batch), interleaved over ``rounds``; the
+    least per mode (the load only ever adds)."""
+    from circnav_phys.sweep import load_sweep
+    from circnav_phys.sweep.outcome import run_batch, run_sample
+    from circnav_phys.sweep.sample import sample_job
+
+    with tempfile.TemporaryDirectory() as tmp:
+        sweep = load_sweep(_sweep_file(tmp, max(sizes + (8,))))
+        jobs = [sample_job(sweep, i) for i in range(max(sizes + (8,)))]
+    short = [{**j, "scenario": {**j["scenario"], "duration": 0.02}} for j in jobs[:2]]
+    run_batch(short)  # warm: the batch's kernels
+    run_sample(short[0])
+    best = dict.fromkeys(["alone", *map(str, sizes)], math.inf)
+    for _ in range(rounds):
+        for mode in best:
+            chunk = jobs[:8] if mode == "alone" else jobs[:int(mode)]
+            t0 = time.process_time()
+            if mode == "alone":
+                for job in chunk:
+                    run_sample(job)
+            else:
+                run_batch(chunk)
+            best[mode] = min(best[mode], (time.process_time() - t0) / len(chunk))
+    return best
+
+
 def single_run_cpu(repeat: int) -> float:
     """CPU seconds of one sample of the sweep above run alone (run_sample: its check,
     ``simulate`` and summary) in a warm process, the least of ``repeat``."""
@@ -327,6 +355,9 @@ def main() -> None:
               f" {batched:.0f} runs/min ({batched / two:.2f}x each alone); CPU per run"
               f" {cpu_batched:.3f} s batched, {cpu_two:.3f} s each alone; one sample run"
               f" alone {alone:.3f} s (warm process, run_sample)")
+        per_run = batch_cpu(1 if q else 3)
+        print("CPU per run in one process, interleaved: " + ", ".join(
+            f"{k if k == 'alone' else 'batch of ' + k} {v:.3f} s" for k, v in per_run.items()))
         rows.append(("sweep batched, 2 workers (issue 23)", f">= {TARGET_SWEEP_RUNS:,.0f}"
                      f" runs/min (stretch {STRETCH_SWEEP_RUNS:,.0f})", f"{batched:.0f} runs/min",
                      _verdict(batched >= TARGET_SWEEP_RUNS)))

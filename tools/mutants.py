@@ -281,6 +281,18 @@ MUTANTS: tuple[Mutant, ...] = (
            "    if cells > MAX_CELLS:\n", "    if cells > 100 * MAX_CELLS:\n",
            ("tests/sweep/test_sweep_errors.py::test_more_cells_than_the_limit_is_an_error_before_anything_runs",),
            "a sweep of 10,201 cells is accepted"),
+    Mutant("batch_ignores_stop_on_contact", "circnav_phys/sim/batch.py",
+           "                if stop_on_contact and w.contacts.count:\n",
+           "                if False:\n",
+           ("tests/sim/test_batch_world.py::"
+            "test_a_run_touching_early_leaves_while_the_others_go_on",),
+           "a batched run goes on past its first contact where alone it stops"),
+    Mutant("batch_shares_one_sensing", "circnav_phys/sim/_kernels/batch.py",
+           "        n_s[m] = sense_raycast_phase(states[idx[m]])\n",
+           "        n_s[m] = sense_raycast_phase(states[idx[0]])\n",
+           ("tests/sim/test_batch_world.py::"
+            "test_a_batch_of_every_feature_gives_each_run_as_alone",),
+           "every run of a ray-cast batch gets the first run's sightings"),
     Mutant("workers_not_capped_by_memory", "circnav_phys/sweep/exec.py",
            "    capped = max(1, min(n, todo, held))\n", "    capped = max(1, min(n, todo))\n",
            ("tests/sweep/test_sweep_errors.py::test_workers_are_capped_at_the_samples_and_the_memory",),

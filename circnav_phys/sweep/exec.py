@@ -97,9 +97,10 @@ def local_workers(asked: int | None, todo: int,
     return capped
 
 
-#: Samples a worker steps together at most (*choice*: measured in docs/performance.md,
-#: the gain per sample levels off well before; a batch's rows arrive together).
-BATCH_MAX = 16
+#: Samples a worker steps together at most (*choice*: docs/performance.md, the CPU per
+#: run fell to 0.90 of alone in batches of 4, 0.77 of 8, 0.78 of 16; smaller batches
+#: share the work between the workers more evenly, and a batch's rows arrive together).
+BATCH_MAX = 8
 #: Agents in one batch at most, over its samples' starting agents (*choice*: a batch
 #: saves the call from Python per sample and phase, which matters for small runs; a large
 #: run's step is its own work, and its memory would be held once per sample).

@@ -93,3 +93,25 @@ def test_a_few_hundred_runs_in_batches_are_the_runs_alone():
     mappings = mixed(280, duration=1.0)
     for start in range(0, len(mappings), 16):
         _same_as_alone(mappings[start:start + 16])
+
+
+def test_a_diverging_run_leaves_while_the_others_go_on(monkeypatch):
+    """A follower whose gain is NaN (seed 99) gets a non-finite command at its first
+    step: its run stops ``diverged`` there, alone and in the batch alike."""
+    from circnav_phys.sim import world as sworld
+
+    class Poisoned(World):
+        def __init__(self, scenario: Any) -> None:
+            super().__init__(scenario)
+            if scenario.seed == 99:
+                self._fol[2, 1] = np.nan  # kappa of the third agent (a follower)
+
+    monkeypatch.setattr(sworld, "World", Poisoned)  # simulate's (alone)
+    monkeypatch.setattr(sbatch, "World", Poisoned)  # simulate_batch's
+    sizes = _spy(monkeypatch)
+    mappings = [mixed(1, duration=0.3)[0] for _ in range(3)]
+    mappings[1]["seed"] = 99
+    results = _same_as_alone(mappings)
+    assert results[1].status == "diverged" and "non-finite command" in results[1].reason
+    assert [r.status for r in (results[0], results[2])] == ["completed", "completed"]
+    assert sizes[0] == 2 and max(sizes) == 2  # it never reached the physics

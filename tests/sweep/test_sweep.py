@@ -257,8 +257,10 @@ def test_local_pool_and_dask_cluster_give_the_same_table(tmp_path: Path) -> None
                                   dashboard_address=None) as cluster:
         remote = run_sweep(sweep, tmp_path / "dask", scheduler=cluster.scheduler_address,
                            figures=False)
-    assert remote.complete
-    assert _comparable(local.rows) == _comparable(remote.rows)
+        batched = run_sweep(sweep, tmp_path / "dask3", scheduler=cluster.scheduler_address,
+                            figures=False, batch=3)  # a batch of 3 and one alone (issue 23)
+    assert remote.complete and batched.complete
+    assert _comparable(local.rows) == _comparable(remote.rows) == _comparable(batched.rows)
 
 
 def test_every_row_and_the_summary_say_which_law_and_filter_ran(tmp_path: Path) -> None:
