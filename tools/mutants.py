@@ -416,8 +416,8 @@ MUTANTS: tuple[Mutant, ...] = (
            "Result.save raises OSError after committing the data when the figures fail"),
     # ---- issue 26's test net, round two: the code around the tested closed forms
     Mutant("turning_neighbour_without_its_speed", "circnav_phys/sim/_kernels/safety.py",
-           "wj = vj * s_nbr[q, N_RATE] if cfg[c, C_TURNING] > 0.0 else 0.0",
-           "wj = s_nbr[q, N_RATE] if cfg[c, C_TURNING] > 0.0 else 0.0",
+           "wj = vj * wj_rate if cfg[c, C_TURNING] > 0.0 else 0.0",
+           "wj = wj_rate if cfg[c, C_TURNING] > 0.0 else 0.0",
            ("tests/sim/test_safety_inputs.py::"
             "test_a_turning_neighbours_acceleration_is_its_speed_times_its_turn_rate_normal",),
            "neighbour_motion turning takes the neighbour's acceleration as w_j n_j, not"
@@ -430,8 +430,8 @@ MUTANTS: tuple[Mutant, ...] = (
            "with neighbour_rate estimate the turning filter reads the neighbour's body rate,"
            " which the sensor does not give"),
     Mutant("uncertified_names_the_farthest", "circnav_phys/sim/_kernels/safety.py",
-           "if inside and (worst_q < 0 or rng < s_vals[worst_q, 0]):",
-           "if inside and (worst_q < 0 or rng > s_vals[worst_q, 0]):",
+           "if inside and (worst_m < 0 or rng < nb[worst_m, 1]):",
+           "if inside and (worst_m < 0 or rng > nb[worst_m, 1]):",
            ("tests/sim/test_safety_inputs.py::"
             "test_filter_uncertified_names_the_nearest_sighting_inside_the_barrier",),
            "filter_uncertified names the farthest sighting inside r, not the nearest"),
