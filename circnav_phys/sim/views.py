@@ -350,18 +350,17 @@ class WorldViews:
             return {}
         acc = self._saf_acc
         steps = int(acc[cols, ksafety.A_STEPS].sum())
-        first = None
-        timed = [c for c in cols if not math.isnan(acc[c, ksafety.A_FIRST])]
-        if timed:
-            c0 = min(timed, key=lambda c: (acc[c, ksafety.A_FIRST], int(self.ids[c])))
-            first = {"t": step_time(float(acc[c0, ksafety.A_FIRST]), s.dt),
-                     "agent": int(self.ids[c0])}
-        entry = None
-        entered = [c for c in cols if not math.isnan(acc[c, ksafety.A_ENTRY_T])]
-        if entered:
-            c0 = min(entered, key=lambda c: (acc[c, ksafety.A_ENTRY_T], int(self.ids[c])))
-            entry = {"t": step_time(float(acc[c0, ksafety.A_ENTRY_T]), s.dt),
-                     "agent": int(self.ids[c0])}
+
+        def earliest(column: int) -> dict[str, Any] | None:
+            """The first (time, agent) of a time counter (NaN: never), ties by id."""
+            timed = [c for c in cols if not math.isnan(acc[c, column])]
+            if not timed:
+                return None
+            c0 = min(timed, key=lambda c: (acc[c, column], int(self.ids[c])))
+            return {"t": step_time(float(acc[c0, column]), s.dt), "agent": int(self.ids[c0])}
+
+        first = earliest(ksafety.A_FIRST)
+        entry = earliest(ksafety.A_ENTRY_T)
         views = [float(self._saf_cfg[c, ksafety.C_VIEW]) or None for c in cols]
         return {
             "configuration": s.configuration(),
