@@ -102,15 +102,19 @@ def test_the_report_has_a_section_table_and_example_per_feature():
     assert "at t = 0.4512 s (agent 1 and obstacles[0])" in text
 
 
-def _lag_controls() -> dict[str, Any]:
-    rest = br.axis_table(_rows({0.0: {"converging": 10, "contact": 10},
-                                0.005: {"converging": 19, "contact": 1}},
+def _lag_controls(base: int = 10, rest_ok: int = 19, shift_ok: int = 18,
+                  names: tuple[str, str] = ("rest.yaml", "shift.yaml")) -> dict[str, Any]:
+    """The lag section's two controls: from rest (0 and 5 ms) and the heading shift (0
+    and -17.5 mrad), ``base`` converging and ``base`` contacts at 0 in each."""
+    zero = {"converging": base, "contact": base}
+    rest = br.axis_table(_rows({0.0: zero, 0.005: {"converging": rest_ok,
+                                                   "contact": 2 * base - rest_ok}},
                                "actuation.turn_lag"), "actuation.turn_lag")
-    shift = br.axis_table(_rows({0.0: {"converging": 10, "contact": 10},
-                                 -0.0175: {"converging": 18, "slow_escape": 2}},
+    shift = br.axis_table(_rows({0.0: zero, -0.0175: {"converging": shift_ok,
+                                                      "slow_escape": 2 * base - shift_ok}},
                                 "perturb_heading.offset"), "perturb_heading.offset")
-    return {"turn_lag_rest": {"table": rest, "sweep": "rest.yaml"},
-            "turn_lag_shift": {"table": shift, "sweep": "shift.yaml"}}
+    return {"turn_lag_rest": {"table": rest, "sweep": names[0]},
+            "turn_lag_shift": {"table": shift, "sweep": names[1]}}
 
 
 def test_the_lag_section_sets_both_starts_side_by_side_with_the_heading_shift_control():
@@ -242,14 +246,7 @@ def test_the_lag_from_rests_help_is_concluded_only_where_the_control_resolves_it
     results["turn_lag"]["table"] = br.axis_table(_rows(
         {0.0: {"converging": 20, "contact": 20}, 0.005: {"converging": 18, "contact": 22}},
         "actuation.turn_lag"), "actuation.turn_lag")
-    rest = br.axis_table(_rows({0.0: {"converging": 20, "contact": 20},
-                                0.005: {"converging": 37, "contact": 3}},
-                               "actuation.turn_lag"), "actuation.turn_lag")
-    shift = br.axis_table(_rows({0.0: {"converging": 20, "contact": 20},
-                                 -0.0175: {"converging": 38, "slow_escape": 2}},
-                                "perturb_heading.offset"), "perturb_heading.offset")
-    results["turn_lag"]["controls"] = {"turn_lag_rest": {"table": rest, "sweep": "r.yaml"},
-                                       "turn_lag_shift": {"table": shift, "sweep": "s.yaml"}}
+    results["turn_lag"]["controls"] = _lag_controls(20, 37, 38, ("r.yaml", "s.yaml"))
     text = br.build_report(results)
     assert 'The lag from rest "helped" by moving the start, not by lagging' in text
 
