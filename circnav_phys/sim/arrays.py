@@ -183,7 +183,10 @@ class WorldArrays:
                                 ksafety.K_BACKUP if backup else ksafety.K_CONE,
                                 -w if f.turn == "right" else w,
                                 0.0 if view is None else view)
-        self._saf_acc = np.zeros((n, ksafety.N_ACC + n))
+        # the columns N_ACC + j (which neighbours each filtering agent had as constraints)
+        # only when some agent filters: n x n would be 200 MB at 5,000 unfiltered agents
+        seen = n if self._saf_cfg[:, 0].any() else 0
+        self._saf_acc = np.zeros((n, ksafety.N_ACC + seen))
         self._saf_acc[:, ksafety.A_FIRST] = np.nan
         self._saf_acc[:, ksafety.A_ENTRY_T] = np.nan
         self._obs_at = np.full(n, -1, dtype=np.int64)
