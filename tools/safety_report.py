@@ -133,10 +133,12 @@ def _run(job: dict[str, Any]) -> dict[str, Any]:
 #: The order the runs are made in, so that a measurement cut short (``--rows``) has the
 #: issue's aim first: the backup at 10 rad/s with the view of its reach and (the
 #: control) with the sensor's 15 m, the paper's cases, the literal law beside
-#: it, then the rest.
+#: it, then the rest. The runs without a bound (after every bounded one) are made
+#: interleaved, sample by sample across their columns, so that a measurement cut short
+#: there has the same prefix of the basin in each.
 ORDER: list[tuple[str, float | None]] = [
          ("view", 10.0), ("backup", 10.0), ("cases", None), ("literal", 10.0), ("straight", 10.0),
-         ("turning", 10.0), ("half", 10.0), ("backup", None), ("literal", None),
+         ("turning", 10.0), ("half", 10.0), ("view", None), ("backup", None), ("literal", None),
          ("straight", None), ("turning", None), ("half", None)]
 
 
@@ -146,6 +148,12 @@ def _jobs(n_basin: int) -> list[dict[str, Any]]:
     default = Classify().model_dump()
     cases = [(key, load_scenario(PAPER / f"{key}.yaml").model_dump()) for key, _ in CASES]
     jobs: list[dict[str, Any]] = []
+
+    def basin(i: int, config: str, bound: float | None) -> None:
+        jobs.append({"name": f"basin/{i}", "config": config, "bound": bound,
+                     "scenario": _variant(samples[i]["scenario"], config, bound),
+                     "classify": samples[i]["classify"], "stop_on_contact": True})
+
     for config, bound in ORDER:
         if config == "cases":
             for key, data in cases:
@@ -153,11 +161,13 @@ def _jobs(n_basin: int) -> list[dict[str, Any]]:
                     jobs.append({"name": f"case/{key}", "config": c, "bound": None,
                                  "scenario": _variant(data, c, None),
                                  "classify": default, "stop_on_contact": False})
-            continue
-        for i, job in enumerate(samples):
-            jobs.append({"name": f"basin/{i}", "config": config, "bound": bound,
-                         "scenario": _variant(job["scenario"], config, bound),
-                         "classify": job["classify"], "stop_on_contact": True})
+        elif bound is not None:
+            for i in range(n_basin):
+                basin(i, config, bound)
+    unbounded = [config for config, bound in ORDER if bound is None and config != "cases"]
+    for i in range(n_basin):
+        for config in unbounded:
+            basin(i, config, None)
     return jobs
 
 
@@ -392,7 +402,8 @@ def _completeness(basin: list[dict[str, Any]], cases: list[dict[str, Any]],
     if not missing:
         return []
     return ["**Incomplete measurement.** Runs were made in the order of `ORDER` in the"
-            " tool and the measurement stopped before the end; what is not measured is"
+            " tool (the unbounded columns interleaved, sample by sample) and the"
+            " measurement stopped before the end; what is not measured is"
             " marked so, and a column of fewer samples is a prefix of the basin (not a"
             " random subset): " + "; ".join(missing) + ".", ""]
 
