@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import copy
 import difflib
+import itertools
 import json
 import math
 import statistics
@@ -133,13 +134,14 @@ def _run(job: dict[str, Any]) -> dict[str, Any]:
 #: The order the runs are made in, so that a measurement cut short (``--rows``) has the
 #: issue's aim first: the backup at 10 rad/s with the view of its reach and (the
 #: control) with the sensor's 15 m, the paper's cases, the literal law beside
-#: it, then the rest. The runs without a bound (after every bounded one) are made
-#: interleaved, sample by sample across their columns, so that a measurement cut short
-#: there has the same prefix of the basin in each.
+#: it, the two cones, then every one of these without a bound, and the half-share cone
+#: (not in issue 22's plan) last. Consecutive runs without a bound are made interleaved,
+#: sample by sample across their columns, so that a measurement cut short there has the
+#: same prefix of the basin in each.
 ORDER: list[tuple[str, float | None]] = [
          ("view", 10.0), ("backup", 10.0), ("cases", None), ("literal", 10.0), ("straight", 10.0),
-         ("turning", 10.0), ("half", 10.0), ("view", None), ("backup", None), ("literal", None),
-         ("straight", None), ("turning", None), ("half", None)]
+         ("turning", 10.0), ("view", None), ("backup", None), ("literal", None),
+         ("straight", None), ("turning", None), ("half", 10.0), ("half", None)]
 
 
 def _jobs(n_basin: int) -> list[dict[str, Any]]:
@@ -148,6 +150,7 @@ def _jobs(n_basin: int) -> list[dict[str, Any]]:
     default = Classify().model_dump()
     cases = [(key, load_scenario(PAPER / f"{key}.yaml").model_dump()) for key, _ in CASES]
     jobs: list[dict[str, Any]] = []
+    unbounded: list[str] = []
 
     def basin(i: int, config: str, bound: float | None) -> None:
         jobs.append({"name": f"basin/{i}", "config": config, "bound": bound,
@@ -164,10 +167,13 @@ def _jobs(n_basin: int) -> list[dict[str, Any]]:
         elif bound is not None:
             for i in range(n_basin):
                 basin(i, config, bound)
-    unbounded = [config for config, bound in ORDER if bound is None and config != "cases"]
-    for i in range(n_basin):
-        for config in unbounded:
-            basin(i, config, None)
+        elif config not in unbounded:  # a run of consecutive unbounded columns at once
+            at = ORDER.index((config, bound))
+            unbounded = [c for c, b in itertools.takewhile(
+                lambda e: e[1] is None and e[0] != "cases", ORDER[at:])]
+            for i in range(n_basin):
+                for c in unbounded:
+                    basin(i, c, None)
     return jobs
 
 
