@@ -51,7 +51,10 @@ def test_a_pair_entering_the_sensors_view_uncertified_is_recorded_and_touches():
     s = r.safety
     # certified at t = 0 (50 m apart, nothing sensed), not when the pair came into view
     assert s["certified_start"] and not s["certified_entries"]
-    assert s["uncertified_entries"] >= 1 and s["view"] is None
+    # one entry each: each agent sees the other come into view once, and it stays in
+    # view (uncertified) up to the contact; an entry is counted when it enters, not at
+    # every step it is there (the run has 5,000 filtered steps)
+    assert s["uncertified_entries"] == 2 and s["view"] is None
     entry = s["first_uncertified_entry"]["t"]
     assert entry > 0.0
     first = [m for m in r.monitors if m.kind == "filter_uncertified"]

@@ -43,9 +43,12 @@ K_CONE, K_BACKUP = 0.0, 1.0
 # uncertified steps (a sighting the barrier does not certify), whether the agent's
 # first filtered step was uncertified (0/1: issue 22's certified start), how many
 # neighbours entered its view uncertified (the first step's included), and the time of
-# the first such entry (s; nan). Columns N_ACC + j (one per agent column j): whether j
-# was among the agent's constraints at its last filtered step (1/0), which is how an
-# entry into view is told from a neighbour already seen.
+# the first such entry (s; nan). Columns N_ACC + j (one per agent column j): the number
+# (1, 2, ...) of the agent's last filtered step that had j among its constraints (0:
+# none), which is how an entry into view is told from a neighbour already seen: j was
+# seen at the previous filtered step if its column holds that step's number, A_STEPS.
+# (A number, not a 0/1 flag, so that nothing is cleared per step: clearing n flags per
+# filtering agent made the step O(n^2) in the team's size.)
 (A_STEPS, A_ACTIVE, A_INFEASIBLE, A_SUM, A_MAX, A_FIRST, A_UNCERTIFIED, A_START,
  A_ENTRIES, A_ENTRY_T) = range(10)
 N_ACC = 10
@@ -251,8 +254,9 @@ def filter_command(c: int, u: float, limit: float, t: float, pos: np.ndarray,
             start_bad = True
         if inside and (worst_m < 0 or rng < nb[worst_m, 1]):
             worst_m = m_count
-        seen = N_ACC + j
-        if acc[c, seen] == 0.0 and (bad or not (math.isfinite(ca) and math.isfinite(cb))):
+        last = acc[c, N_ACC + j]  # seen at the previous filtered step: its number
+        if not (last > 0.0 and last == acc[c, A_STEPS]) and (
+                bad or not (math.isfinite(ca) and math.isfinite(cb))):
             acc[c, A_ENTRIES] += 1.0  # j enters the agent's constraints uncertified
             if math.isnan(acc[c, A_ENTRY_T]):
                 acc[c, A_ENTRY_T] = t
@@ -261,10 +265,8 @@ def filter_command(c: int, u: float, limit: float, t: float, pos: np.ndarray,
         nb[m_count, 0] = j
         nb[m_count, 1] = rng
         m_count += 1
-    for j in range(N_ACC, acc.shape[1]):
-        acc[c, j] = 0.0
     for m in range(m_count):
-        acc[c, N_ACC + int(nb[m, 0])] = 1.0
+        acc[c, N_ACC + int(nb[m, 0])] = acc[c, A_STEPS] + 1.0  # this step's number
     w, feasible, violation, c0, c1, finite = solve_turn_rate(u, a, b, m_count, limit)
     change = abs(w - u)
     if acc[c, A_STEPS] == 0.0 and (start_bad or not finite):
