@@ -11,28 +11,33 @@ docs/convergence.md has the table.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
 from ..scenario.actuation import actuation_of
 from ..scenario.target import is_moving
 
 if TYPE_CHECKING:
-    from ..scenario.model import Scenario
+    from ..scenario.model import Agent, Scenario
+    from ..sim.records import AgentObjective
 
 __all__ = ["boundary_model", "boundary_not_used"]
 
 
 #: Laws whose agents turn as the step's boundary model assumes of an out-neighbour: the
-#: paper's (to its formation) and constant_turn (steadily). Any other law is a user's.
+#: paper's (to its formation) and constant_turn (steadily). Any other law is a user's,
+#: except a leader whose objective states its turn rate (:func:`_states_its_rate`).
 _MODELLED_LAWS = ("paper", "constant_turn")
 
 
-def boundary_not_used(s: Scenario, outside: Sequence[str] = ()) -> list[str]:
+def boundary_not_used(s: Scenario, outside: Sequence[str] = (),
+                      objectives: Mapping[int, AgentObjective] | None = None) -> list[str]:
     """Why the Euler step's fixed points do not describe the simulated step, so that its
     boundary is not used (issue 21; a sensing delay has its own model instead).
     ``outside``: what changed the run from outside its scenario (turn rates commanded by
-    ``World.step(commands=...)``), already in words."""
+    ``World.step(commands=...)``), already in words. ``objectives``: each agent's
+    (``RunResult.objectives``); a leader under another law whose objective states its
+    turn rate is modelled as turning steadily at it (:func:`_states_its_rate`)."""
     why = list(outside)
     if s.sensor.communication_delay and not s.sensor.delay:
         why.append("sensor.communication_delay (the out-neighbour's turn rate is late, so"
@@ -41,11 +46,24 @@ def boundary_not_used(s: Scenario, outside: Sequence[str] = ()) -> list[str]:
         why.append("a safety filter changes the law's commands")
     if is_moving(s.target):
         why.append("a moving target (the formation does not rotate rigidly)")
-    users = sorted({a.law for a in s.all_agents if a.law not in _MODELLED_LAWS})
+    stated = objectives or {}
+    users = sorted({a.law for a in s.all_agents if a.law not in _MODELLED_LAWS
+                    and not _states_its_rate(a, stated.get(a.id))})
     if users:
         why.append(f"law {', '.join(map(repr, users))} (an out-neighbour need not turn"
                    " steadily)")
     return why
+
+
+def _states_its_rate(a: Agent, objective: AgentObjective | None) -> bool:
+    """A leader whose law's objective states the turn rate it holds, in its direction (a
+    circle of radius R at speed v: v / R): the judgement holds it to that rate, so its
+    followers track it as they track a paper leader's, and the step's model applies. A
+    follower under another law, or a leader whose objective states no turn rate
+    (nothing says what rate the formation turns at), is not modelled."""
+    if a.role != "leader" or objective is None or not objective.turn_rate:
+        return False
+    return (objective.turn_rate > 0) == (a.direction == "ccw")
 
 
 def boundary_model(s: Scenario) -> str:

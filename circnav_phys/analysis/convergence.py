@@ -31,8 +31,9 @@ formation for the paper's laws, its scenario's ``desired_radius``, or its law's
   margin is compared with the step's boundary, ``V_u - V(eq)`` (about -0.013 at
   dt = 1 ms for Table 1's pairs), not with 0, because a converged simulation settles
   below V(eq) (at about -0.003). Where that step does not describe the simulated one
-  (a communication delay alone, a safety filter, a moving target, a user's law, turn
-  rates commanded from outside) the boundary is not used, and where it is only an
+  (a communication delay alone, a safety filter, a moving target, another law, turn
+  rates commanded from outside; a leader whose law states its turn rate is modelled,
+  :mod:`.boundary`) the boundary is not used, and where it is only an
   approximation (a turn-rate lag, sensing noise or sampling, speed noise, obstacles)
   every sentence that uses it says so; with ``sensor.delay`` the delayed step's fixed points
   (:mod:`.delayed_equilibrium`) are used instead: a pair with no stable collision-free
@@ -393,7 +394,7 @@ def _pair_evidence(c: _Context, k: int, agent: Agent, j: int) -> tuple[dict[str,
     boundary = settles = math.nan
     escape: list[str] = []
     delayed = None
-    not_used = boundary_not_used(s, c.outside)
+    not_used = boundary_not_used(s, c.outside, r.objectives)
     if not math.isfinite(radius_j):
         model = "not computed: the out-neighbour has no desired radius"
     elif s.sensor.delay > 0:

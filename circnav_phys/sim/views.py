@@ -210,22 +210,45 @@ class WorldViews:
 
     def desired_radii(self) -> tuple[dict[int, float], dict[int, int | None]]:
         """The paper's formation radii, whatever the agents' objectives: leaders' R_l and
-        followers' v_i / |omega| of their path's leader; and that leader per follower."""
+        followers' v_i / |omega| of their path's leader; and that leader per follower.
+        omega is the formation turn rate the followers track (:meth:`formation_rate`):
+        a leader whose law's objective states a turn rate turns at that, so its radius
+        here is v_l / |omega| (R_l itself for gvf_circle and lgvf, which state v / R_l)."""
         out: dict[int, float] = {}
         lead: dict[int, int | None] = {}
         roots = self.graph.root
+        rates = {a.id: self.formation_rate(a.id) for a in self.agents if a.role == "leader"}
         for a in self.agents:
             if a.role == "leader":
-                out[a.id] = self.radius.get(a.id, math.nan)
+                omega, stated = rates[a.id]
+                radius = self.radius.get(a.id, math.nan)
+                # R_l where the stated rate is v / R_l (bit for bit), else v / |omega|
+                out[a.id] = radius if stated is None or omega == a.speed / radius else (
+                    a.speed / omega)
                 continue
             root = roots.get(a.id)
             lead[a.id] = root
-            if root is None or root not in self.radius:
-                out[a.id] = math.nan
-                continue
-            omega = float(self.speed[self.col[root]]) / self.radius[root]
-            out[a.id] = a.speed / omega
+            omega = rates[root][0] if root in rates else math.nan
+            out[a.id] = a.speed / omega if omega > 0 else math.nan
         return out, lead
+
+    def formation_rate(self, leader: int) -> tuple[float, float | None]:
+        """|omega| (rad/s) of the formation behind ``leader`` (nan: none), and the turn
+        rate its law's objective states (None: it states none). Where the objective
+        states one the leader is held to it (docs/convergence.md), so the followers track
+        that rate; else v_l / R_l, the paper leader's steady rate on its circle."""
+        c = self.col[leader]
+        a = self.agents[c]
+        law = find_law(a.law)[0]
+        stated = None
+        if a.law != "paper" and law is not None and law.objective is not None:
+            got = self._law_objective(c, a, law.objective)
+            if isinstance(got, AgentObjective) and got.turn_rate:
+                stated = got.turn_rate
+        if stated is not None:
+            return abs(stated), stated
+        radius = self.radius.get(leader)
+        return (float(self.speed[c]) / radius if radius else math.nan), None
 
     def objectives(self) -> dict[int, AgentObjective]:
         """What each agent aims at, the first that applies (docs/convergence.md): its

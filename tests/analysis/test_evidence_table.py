@@ -25,8 +25,9 @@ from typing import Any
 import pytest
 
 from circnav_phys import World, simulate
-from circnav_phys.analysis.convergence import judge
+from circnav_phys.analysis.convergence import Tolerances, judge
 from circnav_phys.analysis.step_equilibrium import step_p
+from circnav_phys.laws.registry import Objective, register_law, unregister_law
 from circnav_phys.scenario.model import scenario_from_mapping
 from tests.analysis.test_convergence import DT, GAINS, OMEGA, RADIUS, V_I, V_J, _pair
 from tests.paths import ROOT
@@ -75,8 +76,10 @@ CONFIGS: dict[str, tuple[dict[str, Any], str]] = {
                                      "not used: a safety filter"),
     "a moving target": ({"target": {"motion": "linear", "start": [0.0, 0.0], "speed": 0.5,
                                     "heading": 0.3}}, "not used: a moving target"),
-    "any agent under another law": ({"leader": {"law": "gvf_circle", "turn_rate": None}},
-                                    "not used: law 'gvf_circle'"),
+    "any agent under another law": ({"leader": {"law": "orbit_h21c"}},
+                                    "not used: law 'orbit_h21c'"),
+    "a leader under another law whose objective states its turn rate": (
+        {"leader": {"law": "gvf_circle", "turn_rate": None}}, "exact"),
     "turn rates commanded from outside": ({}, "not used: turn rates commanded from outside"),
     "gains changed between steps": ({}, "not used: gains changed between steps"),
     "a turn-rate lag": ({"actuation": {"turn_lag": 0.005}}, "approximate: turn-rate lag"),
@@ -89,6 +92,32 @@ CONFIGS: dict[str, tuple[dict[str, Any], str]] = {
     "obstacles": ({"obstacles": [{"shape": "circle", "centre": [200.0, 200.0],
                                   "radius": 1.0}]}, "approximate: obstacles"),
 }
+
+
+#: Rows whose model is the Euler step's boundary as it is (the paper's setting, and a
+#: leader whose law states the turn rate the followers track).
+EXACT = ("the paper's setting", "a leader under another law whose objective states its turn rate")
+
+
+def orbit(me: Any, seen: Any, params: Any) -> float:
+    """A user's leader law: turn at the agent's ``turn_rate`` (a scripted orbit)."""
+    return float(params.turn_rate)
+
+
+def _stated(agent: Any, params: Any, scenario: Any) -> Objective:
+    """The orbit's objective, stating the turn rate it holds."""
+    return Objective(agent.speed / abs(params.turn_rate), params.turn_rate)
+
+
+@pytest.fixture(autouse=True)
+def user_laws():
+    """orbit_h21c states no objective (a leader with ``radius`` is judged on it, its turn
+    rate on nothing); orbit_h21c_stated states the rate it turns at."""
+    register_law("orbit_h21c", orbit)
+    register_law("orbit_h21c_stated", orbit, objective=_stated)
+    yield
+    unregister_law("orbit_h21c")
+    unregister_law("orbit_h21c_stated")
 
 
 def _judged(name: str, base: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
@@ -122,7 +151,7 @@ def test_the_evidence_names_its_model_and_only_the_papers_setting_is_exact(name)
     _, prefix = CONFIGS[name]
     model = follower["boundary_model"]
     assert model.startswith(prefix), model
-    if name != "the paper's setting":
+    if name not in EXACT:
         assert "exact" not in model
     if model.startswith(("not used", "delayed")):
         assert follower["boundary"] is None  # the Euler step's boundary is not used
@@ -180,3 +209,88 @@ def test_the_docs_table_has_a_row_per_configuration_as_the_code_words_it():
         _, prefix = CONFIGS[name]
         words = quoted[0].split("...")[0].rstrip()  # "..." stands for the details
         assert words and (prefix.startswith(words) or words.startswith(prefix)), (name, words)
+
+
+# ----------------------------------------------- leaders whose law states its turn rate
+
+
+def _below_boundary(leader: dict[str, Any], duration: float = 10.0) -> dict[str, Any]:
+    """The pair started below the Euler step's boundary (it leaves slowly: still within
+    tolerance at 10 s), its leader changed by ``leader``."""
+    _, fp = _pair()
+    e_s, e_u = fp.states[0][2], fp.states[1][2]
+    return _with({"leader": leader}, _pair_mapping(e_u - 0.3 * (e_s - e_u), duration))
+
+
+#: Case 1's sweep tolerances (scenarios/sweeps/case1_basin.yaml): the vector-field
+#: leaders at 28 m/s on 8 m settle 5.6 and 6.2 cm out, turning 0.024 and 0.027 rad/s
+#: slower than v / R (their own Euler-step offset), outside the default 0.05 m, 0.01 rad/s.
+CASE1 = Tolerances(radius=0.5, turn_rate=0.05)
+
+
+def _follower(data: dict[str, Any], tolerances: Tolerances = CASE1
+              ) -> tuple[dict[str, Any], dict[str, Any]]:
+    s = scenario_from_mapping(data)
+    c = judge(simulate(s), s, tolerances).as_dict(s.dt)
+    return c["agents"]["2"], c
+
+
+@pytest.mark.parametrize("law", ["gvf_circle", "lgvf"])
+def test_a_pair_below_the_boundary_escapes_under_a_leader_that_states_its_turn_rate(law):
+    """gvf_circle and lgvf state their objective, the circle at sigma v / R: the judgement
+    holds the leader to that rate, so the follower tracks it as it tracks the paper's
+    leader, and the Euler step's boundary applies (before: "not used", and this start
+    was called converging). The opposite: the start at the stable fixed point stays
+    converging under the same leader."""
+    follower, c = _follower(_below_boundary({"law": law, "turn_rate": None}))
+    assert follower["boundary_model"] == "exact"
+    assert follower["verdict"] == "slow_escape", c["text"]
+    assert any("below the step's boundary" in w for w in follower["reasons"])
+    assert follower["margin"] < follower["boundary"] < 0
+    assert c["agents"]["1"]["turn_rate_error"]["within"]  # the leader holds its rate
+    # the same start under the constant-turn leader (the paper's setting) has the same
+    # verdict and, to 5 %, the same margin
+    paper, _ = _follower(_below_boundary({}))
+    assert paper["verdict"] == "slow_escape"
+    assert follower["boundary"] == pytest.approx(paper["boundary"], rel=1e-12)
+    assert follower["margin"] == pytest.approx(paper["margin"], rel=0.05)
+    at_rest, c = _follower(_with({"leader": {"law": law, "turn_rate": None}},
+                                 _pair_mapping(duration=10.0)))
+    assert at_rest["verdict"] == "converging", c["text"]
+    assert c["verdict"] == "converging"
+    assert "V above the step's boundary" in c["text"] and "not used" not in c["text"]
+
+
+def test_a_leader_that_states_no_turn_rate_or_one_against_its_direction_is_not_modelled():
+    """Where nothing states the rate the formation turns at (a user's leader law with no
+    objective: judged on its radius only), or the stated rate turns against the leader's
+    direction, the boundary is not used and the evidence says why; the same law stating
+    its rate in its direction is modelled (the opposite case)."""
+    silent, c = _follower(_below_boundary({"law": "orbit_h21c"}))
+    assert silent["boundary_model"].startswith("not used: law 'orbit_h21c'")
+    assert silent["boundary"] is None and silent["verdict"] == "converging"
+    assert "not used: law 'orbit_h21c'" in c["text"]
+    stated, _ = _follower(_below_boundary({"law": "orbit_h21c_stated"}))
+    assert stated["boundary_model"] == "exact" and stated["verdict"] == "slow_escape"
+    against = _below_boundary({"law": "orbit_h21c_stated"})
+    against["agents"][0]["direction"] = "cw"  # turns anticlockwise all the same
+    follower, _ = _follower(against)
+    assert follower["boundary_model"].startswith("not used: law 'orbit_h21c_stated'")
+
+
+def test_the_formation_turns_at_the_rate_the_leaders_objective_states():
+    """A leader law whose objective states a turn rate other than v / R_l (it orbits at
+    its turn_rate, whatever its radius): the followers track that rate, so their
+    formation radius is v_i / |omega_stated| (before: v_i / (v_l / R_l)), and the pair's
+    boundary is computed for it. Without a stated rate: v_l / R_l (the opposite)."""
+    data = _pair_mapping(duration=6.0)
+    data["agents"][0].update(law="orbit_h21c_stated", radius=RADIUS + 2.0)
+    r = simulate(scenario_from_mapping(data))
+    assert r.formation_radius[2] == pytest.approx(V_I / OMEGA, rel=1e-12)
+    assert r.formation_radius[1] == pytest.approx(V_J / OMEGA, rel=1e-12)
+    assert r.desired_radius[2] == pytest.approx(V_I / OMEGA, rel=1e-12)
+    follower, c = _follower(data)
+    assert follower["verdict"] == "converging", c["text"]
+    data["agents"][0]["law"] = "orbit_h21c"
+    r = simulate(scenario_from_mapping(data))
+    assert r.formation_radius[2] == pytest.approx(V_I * (RADIUS + 2.0) / V_J, rel=1e-12)
