@@ -163,8 +163,18 @@ class World:
 
     def desired_radii(self) -> dict[int, float]:
         """Each agent's desired radius now (m), as ``summary.json`` reports it at the
-        end: a leader's R_l, a follower's v_i / |omega| of the leader its path ends at
-        now (NaN: no path to a leader)."""
+        end: its objective's (docs/convergence.md: its ``desired_radius``; the paper's
+        formation under ``law: paper``, a follower's v_i / |omega| of the leader its path
+        ends at now; its law's objective; a leader's ``radius``). NaN: none (an agent
+        judged on safety only, or a paper follower with no path to a leader)."""
+        return {aid: o.desired_radius for aid, o in self._world.objectives().items()}
+
+    def formation_radii(self) -> dict[int, float]:
+        """The paper's formation radii now (m), whatever the agents' objectives: leaders'
+        R_l (v_l / |omega| for a leader whose law states its turn rate omega), followers'
+        v_i / |omega| of the leader their path ends at (NaN: no path to a leader).
+        ``RunResult.formation_radius`` at the end; :meth:`desired_radii` is what each
+        agent is held to."""
         return self._world.desired_radii()[0]
 
     @property

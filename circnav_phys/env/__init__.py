@@ -23,6 +23,7 @@ from .features import (
     StepReport,
     default_reward,
     encode,
+    objective_radius,
     observation_size,
     paper_desired_radius,
 )
@@ -33,7 +34,7 @@ if TYPE_CHECKING:
 
 __all__ = ["CONTACT_PENALTY", "OWN", "SIGHTING", "CircnavGymEnv", "CircnavParallelEnv",
            "StepReport", "agent_name", "default_reward", "encode", "gym_env",
-           "observation_size", "paper_desired_radius", "parallel_env"]
+           "objective_radius", "observation_size", "paper_desired_radius", "parallel_env"]
 
 _RL = {"CircnavParallelEnv": "parallel", "agent_name": "parallel", "parallel_env": "parallel",
        "CircnavGymEnv": "single", "gym_env": "single"}

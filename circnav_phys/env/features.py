@@ -37,7 +37,7 @@ from ..sim.views import Observation
 from ..stepping import World
 
 __all__ = ["CONTACT_PENALTY", "OWN", "SIGHTING", "StepReport", "default_reward", "encode",
-           "observation_size", "paper_desired_radius"]
+           "objective_radius", "observation_size", "paper_desired_radius"]
 
 #: Names of the fixed entries (0-14) and of each sighting's five, in order.
 OWN = ("x", "y", "cos_gamma", "sin_gamma", "speed", "last_u",
@@ -85,11 +85,21 @@ def encode(o: Observation, k: int) -> npt.NDArray[np.float32]:
     return out.astype(np.float32)
 
 
-def paper_desired_radius(world: World) -> Mapping[int, float]:
+def objective_radius(world: World) -> Mapping[int, float]:
     """The desired radius (m) per agent id the default reward measures the error about:
-    the paper's (leaders' R_l, followers' v_i / |omega| of their path's leader; NaN
-    without one). The one place a registry of objectives would plug in."""
+    each agent's objective's (``World.desired_radii``, as the convergence judgement and
+    summary.json hold it: docs/convergence.md). NaN for an agent with no objective (its
+    law states none and the scenario gives no ``desired_radius``): its reward is the
+    contact penalty alone, as its run is judged on safety only."""
     return world.desired_radii()
+
+
+def paper_desired_radius(world: World) -> Mapping[int, float]:
+    """The paper's formation radius (m) per agent id, whatever the agents' objectives
+    (``World.formation_radii``: leaders' R_l, followers' v_i / |omega| of their path's
+    leader; NaN without one). The default reward used it before issue 21; it now uses
+    :func:`objective_radius`."""
+    return world.formation_radii()
 
 
 class StepReport(NamedTuple):
@@ -108,7 +118,8 @@ class StepReport(NamedTuple):
 
 
 def default_reward(step: StepReport, contact_penalty: float = CONTACT_PENALTY) -> float:
-    """-|radius error| (m; 0 where no desired radius is defined) minus
-    ``contact_penalty`` per contact episode that began this step."""
+    """-|radius error| (m, about the agent's objective's radius: :func:`objective_radius`;
+    0 where it has none) minus ``contact_penalty`` per contact episode that began this
+    step."""
     err = step.radius_error
     return -(abs(err) if math.isfinite(err) else 0.0) - contact_penalty * step.contacts

@@ -26,8 +26,8 @@ from .features import (
     StepReport,
     default_reward,
     encode,
+    objective_radius,
     observation_size,
-    paper_desired_radius,
 )
 
 __all__ = ["CircnavParallelEnv", "agent_name", "parallel_env"]
@@ -171,7 +171,7 @@ class CircnavParallelEnv(ParallelEnv):  # type: ignore[misc]
         before = list(self.agents)
         w.step(commands=commands)
         new = self._new_contacts()
-        radii = paper_desired_radius(w)
+        radii = objective_radius(w)
         tx, ty = w.target
         pos = w.positions
         col = self._col

@@ -21,7 +21,9 @@ from circnav_phys.env import (
     SIGHTING,
     encode,
     gym_env,
+    objective_radius,
     observation_size,
+    paper_desired_radius,
     parallel_env,
 )
 from tests.paths import ROOT
@@ -153,6 +155,35 @@ def test_the_default_reward_is_the_radius_error_and_a_penalty_per_contact():
     assert [a for a, _, _ in penalised] == ["agent_1", "agent_2"]  # one episode, once each
     for _, r, err in penalised:  # the head-on agents have no desired radius: penalty only
         assert math.isnan(err) and r == -CONTACT_PENALTY
+
+
+def test_the_default_reward_measures_each_agent_against_its_own_objective():
+    """Issue 21: follower 2 told ``desired_radius: 20`` is rewarded about 20 m, follower 4
+    under constant_turn (no objective: judged on safety only) earns no radius term; the
+    others (the paper's laws) about the paper's formation, which paper_desired_radius
+    still gives for every agent (the opposite case: it is not what the reward uses)."""
+    env = parallel_env(_case1(0.01, **{"agents[1].desired_radius": 20.0,
+                                       "agents[3].law": "constant_turn",
+                                       "agents[3].turn_rate": 1.0}), w_max=3.0)
+    env.reset()
+    _, rewards, _, _, infos = env.step({})
+    w = env.world
+    paper = paper_desired_radius(w)
+    assert w.desired_radii() == objective_radius(w)
+    assert w.desired_radii()[2] == 20.0 and paper[2] != 20.0
+    assert math.isnan(w.desired_radii()[4]) and math.isfinite(paper[4])
+    assert w.desired_radii()[1] == paper[1] and w.desired_radii()[3] == paper[3]
+    for aid in (1, 2, 3):
+        c = list(w.ids).index(aid)
+        err = math.hypot(*w.positions[c]) - w.desired_radii()[aid]
+        assert infos[f"agent_{aid}"]["radius_error"] == pytest.approx(err)
+        assert rewards[f"agent_{aid}"] == pytest.approx(-abs(err))
+    assert math.isnan(infos["agent_4"]["radius_error"]) and rewards["agent_4"] == 0.0
+    # the World's desired radii are summary.json's at the end
+    summary = w.result().summary
+    for aid, radius in w.desired_radii().items():
+        got = summary["agents"][str(aid)]["desired_radius"]
+        assert got is None if math.isnan(radius) else got == pytest.approx(radius)
 
 
 def test_termination_on_contact_ends_the_episode_at_the_first_contact():
