@@ -374,7 +374,7 @@ def _pair_evidence(c: _Context, k: int, agent: Agent, j: int) -> tuple[dict[str,
     """|A|, V and the margin of a paper follower and its out-neighbour ``j`` at the end,
     and the reasons they give for calling it escaping."""
     r, s, tol = c.r, c.s, c.tol
-    g = s.gains_for(agent)
+    g = r.gains.get(agent.id) or s.gains_for(agent)  # in force at the end (set_gains)
     assert isinstance(g, FollowerGains)
     aid = agent.id
     v_i, v_j = agent.speed, c.agents[j].speed

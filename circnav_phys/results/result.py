@@ -151,10 +151,10 @@ class Result:
                     f" {', '.join(map(str, sorted(self.commanded)))} on"
                     f" {self.commanded_steps} step(s))"] if self.commanded else [])
         regained = sorted({i.agent for i in self.interventions if i.action == "set_gains"})
-        if regained:  # the step's fixed points below are of the scenario's gains
+        if regained:  # the step's fixed points are not computed for a change of gains
             outside.append(f"gains changed between steps (World.set_gains: agent(s)"
-                           f" {', '.join(map(str, regained))}; the evidence uses the"
-                           " scenario's gains)")
+                           f" {', '.join(map(str, regained))}; A*, the |A| floor and V(eq)"
+                           " are of the gains in force at the end)")
         out = summary_dict(self.record, version(), self.scenario, outside=outside)
         if self.interventions:  # step-grid times, written as the other ones are
             out["interventions"] = [{**i._asdict(), "t": step_time(i.t, self.record.dt)}

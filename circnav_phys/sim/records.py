@@ -172,6 +172,11 @@ class RunResult:
     row: over the steps from row i's time to row i+1's (the last row's: to the end of the
     run), shape (T,); they add up to ``safety["active_steps"]``. Empty (0,) when no agent
     had a filter."""
+    gains: Mapping[int, Any] = field(default_factory=dict)
+    """The gains in force at the end, per agent id (its law's model or its role's paper
+    gains: the scenario's unless ``World.set_gains`` changed them). The judgement's A*,
+    |A| floor and V(eq) are of these. Empty (a producer that did not set it): the
+    scenario's."""
     effort: Mapping[int, Effort] = field(default_factory=dict)
     """Each agent's turn-rate effort over the whole run, by id (every step, not only the
     recorded ones); empty from a producer that did not measure it (a loaded result)."""

@@ -338,6 +338,7 @@ class WorldViews:
             target_path=self._target_path(rec.t[:n]), obstacles=self.obstacles,
             safety=self.safety_record(), objectives=objectives, formation_radius=radii,
             filter_active=self._filter_active(n),
+            gains={int(aid): self.gains[c] for c, aid in enumerate(self.ids.tolist())},
             effort={int(aid): Effort(*map(float, self._effort[c]))
                     for c, aid in enumerate(self.ids.tolist())},
         )

@@ -27,6 +27,7 @@ import pytest
 from circnav_phys import World, simulate
 from circnav_phys.analysis.convergence import Tolerances, judge
 from circnav_phys.analysis.step_equilibrium import step_p
+from circnav_phys.laws import follower
 from circnav_phys.laws.registry import Objective, register_law, unregister_law
 from circnav_phys.scenario.model import scenario_from_mapping
 from tests.analysis.test_convergence import DT, GAINS, OMEGA, RADIUS, V_I, V_J, _pair
@@ -294,3 +295,37 @@ def test_the_formation_turns_at_the_rate_the_leaders_objective_states():
     data["agents"][0]["law"] = "orbit_h21c"
     r = simulate(scenario_from_mapping(data))
     assert r.formation_radius[2] == pytest.approx(V_I * (RADIUS + 2.0) / V_J, rel=1e-12)
+
+
+# ------------------------------------------------------- gains changed between steps
+
+
+def _regained(**gains: float) -> dict[str, Any]:
+    """The pair at its stable fixed point, follower 2's gains changed at 0.1 s."""
+    world = World(_pair_mapping(duration=6.0))
+    world.step(100)
+    if gains:
+        world.set_gains(2, **gains)
+    while not world.done:
+        world.step(100)
+    return world.result().summary["convergence"]
+
+
+def test_after_set_gains_a_star_and_the_floor_are_of_the_gains_in_force():
+    """mu quartered at 0.1 s quarters A* (= 2 mu e2_bar / (eta^2 - e2_bar^2)): the pair
+    stays at its formation, where |A| = A* of the new gains, so against the scenario's
+    A* (before: 4 times too large) min |A| was below the floor and the run a slow
+    escape. The opposite: without the change, the scenario's A* is the one in force."""
+    e2_bar = follower.derived_e2_bar(V_I / V_J, GAINS["e1_bar"], 1)
+    kept = _regained()["agents"]["2"]
+    assert kept["A_star"] == pytest.approx(follower.A_star(e2_bar, GAINS["mu"], GAINS["eta"]))
+    convergence = _regained(mu=GAINS["mu"] / 4)
+    changed = convergence["agents"]["2"]
+    a_star = follower.A_star(e2_bar, GAINS["mu"] / 4, GAINS["eta"])
+    assert changed["A_star"] == pytest.approx(a_star, rel=1e-12)
+    assert changed["A_floor"] == pytest.approx(0.5 * abs(a_star), rel=1e-12)
+    assert changed["V_eq"] == pytest.approx(follower.lyapunov(
+        0.0, e2_bar, e2_bar=e2_bar, mu=GAINS["mu"] / 4, eta=GAINS["eta"]), rel=1e-12)
+    assert changed["min_abs_A"] == pytest.approx(abs(a_star), rel=0.01)
+    assert changed["verdict"] == "converging", convergence["text"]
+    assert "in force at the end" in changed["boundary_model"]
