@@ -550,8 +550,8 @@ MUTANTS: tuple[Mutant, ...] = (
            ("tests/analysis/test_evidence_table.py",),
            "a run with turn rates commanded from outside claims the Euler boundary exact"),
     Mutant("gains_changed_judged_as_the_scenarios", "circnav_phys/results/result.py",
-           "        if regained:  # the step's fixed points below are of the scenario's gains",
-           "        if False:  # the step's fixed points below are of the scenario's gains",
+           "        if regained:  # the step's fixed points are not computed for a change of gains",
+           "        if False:  # the step's fixed points are not computed for a change of gains",
            ("tests/analysis/test_evidence_table.py",),
            "a run whose gains World.set_gains changed claims the Euler boundary exact"),
     Mutant("obstacles_leave_the_boundary_exact", "circnav_phys/analysis/boundary.py",
@@ -604,6 +604,41 @@ MUTANTS: tuple[Mutant, ...] = (
            "    if view > 1e300:\n        n_q = pos.shape[0]\n",
            ("tests/sim/test_backup_view.py",),
            "safety.range ignored: the filter reads the sensor's sightings whatever its view"),
+    # ---- h21c: issue 21's leftovers (a leader that states its turn rate, the objective's
+    # radii in World and the RL reward, gains in force after set_gains, effort written)
+    Mutant("stated_rate_leader_not_modelled", "circnav_phys/analysis/boundary.py",
+           "                    and not _states_its_rate(a, stated.get(a.id))})",
+           "                    })",
+           ("tests/analysis/test_evidence_table.py",),
+           "a gvf_circle/lgvf leader again leaves its followers' boundary unused"),
+    Mutant("stated_rate_any_direction", "circnav_phys/analysis/boundary.py",
+           '    return (objective.turn_rate > 0) == (a.direction == "ccw")\n',
+           "    return True\n",
+           ("tests/analysis/test_evidence_table.py::"
+            "test_a_leader_that_states_no_turn_rate_or_one_against_its_direction_is_not_modelled",),
+           "a leader's stated turn rate against its direction is modelled as the formation's"),
+    Mutant("formation_rate_ignores_the_stated_rate", "circnav_phys/sim/views.py",
+           "        if stated is not None:\n            return abs(stated), stated\n",
+           "        if False:\n            return abs(stated), stated\n",
+           ("tests/analysis/test_evidence_table.py::"
+            "test_the_formation_turns_at_the_rate_the_leaders_objective_states",),
+           "the formation's radii from v_l / R_l whatever turn rate the leader states"),
+    Mutant("a_star_of_the_scenarios_gains", "circnav_phys/analysis/convergence.py",
+           "    g = r.gains.get(agent.id) or s.gains_for(agent)",
+           "    g = s.gains_for(agent)",
+           ("tests/analysis/test_evidence_table.py::"
+            "test_after_set_gains_a_star_and_the_floor_are_of_the_gains_in_force",),
+           "after set_gains, A* and the |A| floor of the scenario's gains"),
+    Mutant("world_desired_radii_the_papers", "circnav_phys/stepping.py",
+           "        return {aid: o.desired_radius for aid, o in"
+           " self._world.objectives().items()}",
+           "        return self._world.desired_radii()[0]",
+           ("tests/env/test_env.py",),
+           "World.desired_radii() gives the paper's radii, not each agent's objective's"),
+    Mutant("reward_about_the_papers_radius", "circnav_phys/env/parallel.py",
+           "        radii = objective_radius(w)", "        radii = w.formation_radii()",
+           ("tests/env/test_env.py",),
+           "the default reward measures the radius error about the paper's radius"),
 )
 
 
