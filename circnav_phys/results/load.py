@@ -26,7 +26,7 @@ from ..scenario.model import Scenario
 from ..scenario.obstacles import geometry
 from ..scenario.target import target_start
 from ..sim.contacts import Contact
-from ..sim.records import MonitorEvent, RunResult, Switch
+from ..sim.records import Effort, MonitorEvent, RunResult, Switch
 from .outdir import MANIFEST_NAME
 
 __all__ = ["DATA_FILES", "ResultFilesError", "read_results"]
@@ -125,6 +125,8 @@ def _record(path: Path, summary: Mapping[str, Any], scenario: Scenario) -> RunRe
         filter_active=arrays.get("filter_active", np.zeros(0)).astype(np.int64),
         obstacles=tuple(geometry(o) for o in scenario.obstacles),
         safety=summary.get("safety", {}),
+        effort={i: Effort(*(_float(e["effort"][k]) for k in Effort._fields))
+                for i, e in entries.items() if "effort" in e},  # absent in older files
     )
 
 

@@ -85,6 +85,8 @@ def summary_dict(r: RunResult, version: str, scenario: Scenario | None = None,
             )
         if aid in r.turn_limit_binds:
             entry["turn_limit_binds"] = r.turn_limit_binds[aid]
+        if aid in r.effort:  # issue 25's turn-rate effort: integral of |u| dt, u^2 dt, time
+            entry["effort"] = {k: _num(v) for k, v in r.effort[aid]._asdict().items()}
         agents[str(aid)] = entry
     kinds = ("singular_A", "barrier_breach", "leader_saturation", "nonfinite")
     monitors: dict[str, int] = {}
