@@ -639,6 +639,15 @@ MUTANTS: tuple[Mutant, ...] = (
            "        radii = objective_radius(w)", "        radii = w.formation_radii()",
            ("tests/env/test_env.py",),
            "the default reward measures the radius error about the paper's radius"),
+    Mutant("summary_without_effort", "circnav_phys/results/summary.py",
+           "        if aid in r.effort:", "        if False:",
+           ("tests/results/test_summary_effort.py",),
+           "summary.json leaves out the agents' turn-rate effort"),
+    Mutant("load_forgets_effort", "circnav_phys/results/load.py",
+           'for i, e in entries.items() if "effort" in e}',
+           "for i, e in entries.items() if False}",
+           ("tests/results/test_summary_effort.py",),
+           "a reopened result has no effort though its summary.json holds it"),
 )
 
 
