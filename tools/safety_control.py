@@ -4,14 +4,28 @@ basin's first samples with the backup filter at 10 rad/s, at the basin's sensing
 fastest pair), everything else equal. Prints the counts; writes nothing.
 
     python tools/safety_control.py --samples 160 --range 25
+
+With ``--unconverged ROWS`` (a rows file of tools/safety_report.py) it examines instead
+why the backup with the view of its reach (10 rad/s) leaves runs ``not_converged``:
+each such run again, with the reason its judgement gives (the first failing agent's),
+then every ``--every``-th of them and as many ``converging`` runs (the control) at a
+``--horizon`` of 40 s, judged over its own last 5 s as the 10 s runs are.
+
+    python tools/safety_control.py --unconverged ROWS --every 6 --horizon 40
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import math
+import statistics
 import sys
+from collections import Counter
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
@@ -29,11 +43,98 @@ def _counts(rows: list[dict[str, Any]]) -> str:
             f" {sum(r['outcome'] == 'converging' for r in ran)}")
 
 
+def _judged(sweep: Any, name: str, horizon: float | None
+            ) -> tuple[str, str, float, float]:
+    """A basin sample under the backup with its view at 10 rad/s: the sweep's outcome,
+    the judgement's reason, in words (``graph split``: an agent with no path to a leader,
+    so no objective; ``turn rate``; ``radius``; the reason itself otherwise), and the
+    share of the judgement window's agent-steps in which the filter changed a command
+    and the least pair distance over that window less the barrier's radius r (m: 0 is a
+    pair held at the barrier; both nan for a run stopped before the window)."""
+    i = int(name.split("/")[1])
+    job = sr.sample_job(sweep, i)
+    data = sr._variant(job["scenario"], "view", 10.0)
+    if horizon is not None:
+        data["duration"] = horizon
+    scenario = sr.scenario_from_mapping(data, source=name)
+    result = sr.simulate(scenario, stop_on_contact=True)
+    thresholds = sr.Classify.model_validate(job["classify"])
+    summary = sr.summary_dict(result, sr.__version__, scenario, thresholds.tolerances())
+    outcome, _ = sr.classify(summary)
+    conv = summary["convergence"]
+    reasons = [r for a in conv.get("agents", {}).values() for r in a.get("reasons", [])]
+    first = reasons[0] if reasons else ""
+    kind = ("graph split" if "no path to a leader" in first else "turn rate"
+            if first.startswith("turn-rate") else "radius" if first.startswith("radius")
+            else first or "-")
+    share = gap = math.nan
+    if conv.get("window") and len(result.filter_active):
+        w0, w1 = conv["window"]
+        steps = round((w1 - w0) / scenario.dt) * len(result.ids)
+        late = result.t > w0 + 1e-9
+        share = float(result.filter_active[late].sum()) / steps
+        x, y = result.x[late], result.y[late]  # the least pair distance over the window,
+        gap = min(float(np.nanmin(np.hypot(x[:, i] - x[:, j], y[:, i] - y[:, j])))  # minus r
+                  for i in range(x.shape[1]) for j in range(i)) - 2 * scenario.safety_radius * (
+                      1.0 + sr.FILTERS["view"].margin)
+    return outcome, kind, share, gap
+
+
+def unconverged(rows_file: Path, every: int, horizon: float) -> None:
+    sweep = sr.load_sweep(sr.BASIN)
+    rows = [json.loads(line) for line in rows_file.read_text().splitlines() if line]
+    view = [r for r in rows if r["config"] == "view" and r["bound"] == 10.0]
+    stuck = [r["name"] for r in view
+             if sr.LEGACY_OUTCOMES.get(r["outcome"], r["outcome"]) == "not_converged"]
+    good = [r["name"] for r in view
+            if sr.LEGACY_OUTCOMES.get(r["outcome"], r["outcome"]) == "converging"]
+    literal = {r["name"]: sr.LEGACY_OUTCOMES.get(r["outcome"], r["outcome"]) for r in rows
+               if r["config"] == "literal" and r["bound"] == 10.0}
+    if literal:
+        print(f"the same samples under the literal law (the rows'):"
+              f" {dict(Counter(literal[n] for n in stuck if n in literal))}", flush=True)
+    kinds = {name: _judged(sweep, name, None) for name in stuck}
+    print(f"{len(stuck)} not_converged of {len(view)} runs (view auto, 10 rad/s, 10 s):"
+          f" outcome on re-run {dict(Counter(o for o, _, _, _ in kinds.values()))}; reasons"
+          f" {dict(Counter(k for _, k, _, _ in kinds.values()))}; over the last 5 s, the"
+          f" filter active in a median {_median([f for _, _, f, _ in kinds.values()])} of"
+          f" the agent-steps and the least pair distance r + (median)"
+          f" {_median([g for _, _, _, g in kinds.values()])} m", flush=True)
+    for label, names in (("not_converged at 10 s", stuck[::every]),
+                         ("control, converging at 10 s", good[::max(1, len(good) * every
+                                                              // max(1, len(stuck)))])):
+        names = names[:len(stuck[::every])]
+        out: Counter[str] = Counter()
+        shares: dict[str, list[tuple[float, float]]] = {}
+        for name in names:
+            o, k, f, g = _judged(sweep, name, horizon)
+            key = f"{o}" + (f" ({k})" if o == "not_converged" else "")
+            out[key] += 1
+            shares.setdefault(key, []).append((f, g))
+        active = "; ".join(f"{key} {_median([f for f, _ in v])}, r + {_median([g for _, g in v])} m"
+                           for key, v in shares.items())
+        print(f"{label}: {len(names)} of them at {horizon:g} s -> {dict(out)}"
+              f" (samples {', '.join(n.split('/')[1] for n in names)}); the filter"
+              f" active in the last 5 s (median share of agent-steps) and the least pair"
+              f" distance then: {active}", flush=True)
+
+
+def _median(values: list[float]) -> str:
+    got = [v for v in values if math.isfinite(v)]
+    return f"{statistics.median(got):.3f}" if got else "n/a"
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--samples", type=int, default=160)
     p.add_argument("--range", type=float, default=25.0, dest="reach")
+    p.add_argument("--unconverged", type=Path, default=None, metavar="ROWS")
+    p.add_argument("--every", type=int, default=6)
+    p.add_argument("--horizon", type=float, default=40.0)
     args = p.parse_args(argv)
+    if args.unconverged is not None:
+        unconverged(args.unconverged, args.every, args.horizon)
+        return 0
     sweep = sr.load_sweep(sr.BASIN)
     for reach in (None, args.reach):
         rows = []
