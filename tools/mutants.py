@@ -604,6 +604,18 @@ MUTANTS: tuple[Mutant, ...] = (
            "    if view > 1e300:\n        n_q = pos.shape[0]\n",
            ("tests/sim/test_backup_view.py",),
            "safety.range ignored: the filter reads the sensor's sightings whatever its view"),
+    # ---- branch h23s (issue 23 item 2): the certified path for partly hidden disks
+    Mutant("certified_drops_occluded_flag", "circnav_phys/sim/_kernels/rays.py",
+           "            continue\n        if root <= max_range:\n            occluded = True\n",
+           "            continue\n",
+           ("tests/sim/test_certified_sensing.py",),
+           "the certified path never flags an edge a nearer disk hides as occluded"),
+    Mutant("certified_farther_disks_hide", "circnav_phys/sim/_kernels/rays.py",
+           "        if dist[q] > dist[k]:\n            continue  # farther: never met first",
+           "        if False:\n            continue  # farther: never met first",
+           ("tests/sim/test_certified_sensing.py",),
+           "farther disks taken to hide the candidate too: the certifying rays send it to"
+           " real rays (the same reading, 55 rays instead of 4)"),
 )
 
 

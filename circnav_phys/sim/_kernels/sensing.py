@@ -6,8 +6,8 @@ candidates.py lists within reach; rays.py senses one disk.
 
 How the ray-cast sensor is computed here (same results as raycast.py, to rounding):
 
-- A candidate whose widened footprint no other disk reaches (an *isolated* disk, by far
-  the common case) can only ever be hit by its own rays, so the first-hit predicate
+- A candidate whose widened footprint no other disk reaches (an *isolated* disk, the
+  common case) can only ever be hit by its own rays, so the first-hit predicate
   along a ray at angle theta is exact geometry: theta within the tangent angles
   phi +- asin(R_s / d), and, if the disk reaches beyond the sensing range, within the
   angles phi +- psi where the range circle meets it (law of cosines). The sensor's
@@ -16,10 +16,31 @@ How the ray-cast sensor is computed here (same results as raycast.py, to roundin
   predicate, and each edge is then *certified by two real rays*: one at the seeing end
   of its final bracket that must hit the disk first, and one at the other end that
   must not. Four rays per isolated disk.
+- A candidate that other disks reach in its window but that none overlaps (a *partly
+  hidden* disk, issue 23; every sensed disk has the radius R_s) is certified the same
+  way. Along a ray that meets two disjoint disks of equal radius, the one with the
+  nearer centre is met first: the two roots t1 < t2 of a disk multiply to its power
+  d^2 - R_s^2, so if A's chord ends before B's begins, d_A < d_B. So a nearer disk hides
+  the candidate exactly within its own tangent cone, a farther one nowhere, and the
+  rays that meet the candidate first within range are its visible interval [lo, hi]
+  less the nearer disks' cones. Each of those cones is wider than the candidate's (a
+  nearer disk subtends more), so each that reaches [lo, hi] covers lo or hi: what is
+  left is one interval (or none),
+  whose edges are lo, hi or a nearer disk's tangent angle phi_q +- asin(R_s / d_q), in
+  closed form. Samples and bisection run against it, every decision kept MARGIN away
+  from each angle where a real ray's outcome changes (lo, hi, the own tangents when
+  the range cuts the disk, the nearer disks' tangents), and each edge is certified by
+  two real rays against every disk of the window; the edge's flags (occluded: the own
+  root at the blind end within range; clipped: beyond it) are read off the certifying
+  ray at the blind end, as raycast.py reads them off its last blind ray. A disk the
+  nearer ones hide whole, or that no sample sees, is reported unseen without a ray,
+  as for an isolated disk. ``tests/sim/test_certified_sensing.py`` compares the path
+  with real rays throughout, bit for bit.
 - Where a decision falls within rounding of a transition, where a certifying ray
-  disagrees, or where another disk can compete anywhere in the footprint (occlusion,
-  overlapping disks), the candidate is sensed with real rays throughout: raycast.py's
-  algorithm, ray for ray (samples + 2 * refine_depth rays).
+  disagrees, or where another disk overlaps the candidate or lies at its distance
+  within rounding (which is met first may then change across the window), or an
+  obstacle may hide it, the candidate is sensed with real rays throughout:
+  raycast.py's algorithm, ray for ray (samples + 2 * refine_depth rays).
 
 ``rays`` counts the rays actually traced for each sighting.
 """
@@ -184,6 +205,7 @@ def sense_raycast(pos: np.ndarray, obs: np.ndarray, ranges: np.ndarray,
     offsets = np.empty(samples + 2)
     own_root = np.empty(samples + 2)
     sees = np.empty(samples + 2, np.bool_)
+    edges = np.empty(4 + 2 * m_max)
     out = np.empty(5)
     n_s = 0
     for b in range(obs.shape[0]):
@@ -216,7 +238,7 @@ def sense_raycast(pos: np.ndarray, obs: np.ndarray, ranges: np.ndarray,
                                   radius, ob_box, ob_rel)
             ob = (pos[i, 0], pos[i, 1], ob_start, ob_pts, ob_rad, ob_rel, n_ob)
             if rays.sense_candidate(m, phi, beta, dist, rx, ry, rel, n_rel, u, fracs, radius,
-                                    max_range, offsets, own_root, sees, out, ob):
+                                    max_range, offsets, own_root, sees, edges, out, ob):
                 n_s = _emit(m, cols[first_q + m], out, radius, n_s, s_col, s_vals, s_flags)
     s_start[obs.shape[0]] = n_s
     return n_s
@@ -255,6 +277,7 @@ def _sense_contenders(pos: np.ndarray, obs: np.ndarray, ranges: np.ndarray,
     offsets = np.empty(samples + 2)
     own_root = np.empty(samples + 2)
     sees = np.empty(samples + 2, np.bool_)
+    edges = np.empty(4 + 2 * m_max)
     out = np.empty(5)
     outs = np.empty((m_max, 5))
     ob_rel = np.empty(geo[3].shape[0], np.int64)
@@ -305,14 +328,14 @@ def _sense_contenders(pos: np.ndarray, obs: np.ndarray, ranges: np.ndarray,
                 break  # none of the rest can beat the best: its bound is smaller
             tried[m] = True
             alpha = _try(m, n_c, rx, ry, d2, dist, phi, beta, known, ok, key, radius,
-                         max_range, gap, rel, u, fracs, offsets, own_root, sees, out, outs,
-                         listed, pos[i, 0], pos[i, 1], geo, ob_rel)
+                         max_range, gap, rel, u, fracs, offsets, own_root, sees, edges, out,
+                         outs, listed, pos[i, 0], pos[i, 1], geo, ob_rel)
             best = max(best, alpha)
         m = _index_of(cols, first_q, n_c, wanted[b])  # the fixed neighbour, always
         if m >= 0 and not tried[m] and key[m] > 0.0:
             _try(m, n_c, rx, ry, d2, dist, phi, beta, known, ok, key, radius, max_range, gap,
-                 rel, u, fracs, offsets, own_root, sees, out, outs, listed, pos[i, 0],
-                 pos[i, 1], geo, ob_rel)
+                 rel, u, fracs, offsets, own_root, sees, edges, out, outs, listed,
+                 pos[i, 0], pos[i, 1], geo, ob_rel)
         for m in range(n_c):  # in candidate order, as the full list
             if listed[m]:
                 n_s = _emit(m, cols[first_q + m], outs[m], radius, n_s, s_col, s_vals,
@@ -326,8 +349,9 @@ def _try(m: int, n_c: int, rx: np.ndarray, ry: np.ndarray, d2: np.ndarray, dist:
          phi: np.ndarray, beta: np.ndarray, known: np.ndarray, ok: np.ndarray,
          key: np.ndarray, radius: float, max_range: float, gap: float, rel: np.ndarray,
          u: np.ndarray, fracs: np.ndarray, offsets: np.ndarray, own_root: np.ndarray,
-         sees: np.ndarray, out: np.ndarray, outs: np.ndarray, listed: np.ndarray, ox: float,
-         oy: float, geo: tuple, ob_rel: np.ndarray) -> float:  # type: ignore[type-arg]
+         sees: np.ndarray, edges: np.ndarray, out: np.ndarray, outs: np.ndarray,
+         listed: np.ndarray, ox: float, oy: float, geo: tuple,  # type: ignore[type-arg]
+         ob_rel: np.ndarray) -> float:
     """Sense candidate m in full; its visible angle (-1 if it is not seen)."""
     _geometry(m, rx, ry, dist, phi, beta, known, ok, radius, max_range)
     if not ok[m]:
@@ -338,7 +362,7 @@ def _try(m: int, n_c: int, rx: np.ndarray, ry: np.ndarray, d2: np.ndarray, dist:
     n_ob = near_obstacles(ox, oy, ox + rx[m], oy + ry[m], radius, ob_box, ob_rel)
     ob = (ox, oy, ob_start, ob_pts, ob_rad, ob_rel, n_ob)
     if not rays.sense_candidate(m, phi, beta, dist, rx, ry, rel, n_rel, u, fracs, radius,
-                                max_range, offsets, own_root, sees, out, ob):
+                                max_range, offsets, own_root, sees, edges, out, ob):
         return -1.0
     outs[m, :] = out
     listed[m] = True
