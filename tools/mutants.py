@@ -289,8 +289,8 @@ MUTANTS: tuple[Mutant, ...] = (
            ("tests/sweep/test_sweep_errors.py::test_more_cells_than_the_limit_is_an_error_before_anything_runs",),
            "a sweep of 10,201 cells is accepted"),
     Mutant("batch_ignores_stop_on_contact", "circnav_phys/sim/batch.py",
-           "                if stop_on_contact and w.contacts.count:\n",
-           "                if False:\n",
+           "    if stop_on_contact and w.contacts.count:\n",
+           "    if False:\n",
            ("tests/sim/test_batch_world.py::"
             "test_a_run_touching_early_leaves_while_the_others_go_on",),
            "a batched run goes on past its first contact where alone it stops"),
@@ -604,6 +604,39 @@ MUTANTS: tuple[Mutant, ...] = (
            "    if view > 1e300:\n        n_q = pos.shape[0]\n",
            ("tests/sim/test_backup_view.py",),
            "safety.range ignored: the filter reads the sensor's sightings whatever its view"),
+    # ---- h23p (issue 23): batched runs stepped whole (sim/batch.py, _kernels/batch.py
+    # step_all) and pymunk stepped from compiled code (_kernels/chipmunk.py)
+    Mutant("batch_whole_ignores_pymunk_touch", "circnav_phys/sim/_kernels/batch.py",
+           "    if bad >= 0 or n_close > 0 or touched[i] != 0 or flags[F_OPEN] != 0:\n",
+           "    if bad >= 0 or n_close > 0 or flags[F_OPEN] != 0:\n",
+           ("tests/sim/test_batch_whole.py::"
+            "test_a_touch_only_pymunk_saw_hands_the_step_to_python",),
+           "a begin only pymunk saw (a tie at 2 R_s) never reaches the contact log"),
+    Mutant("batch_whole_min_distance_time", "circnav_phys/sim/_kernels/batch.py",
+           "        sc[S_MIN_T] = t + st.best[1] * sc[S_DT]\n",
+           "        sc[S_MIN_T] = t_new + st.best[1] * sc[S_DT]\n",
+           ("tests/sim/test_batch_whole.py::test_runs_stepped_whole_are_the_runs_alone",),
+           "the smallest distance's time counted from the step's end, not its start"),
+    Mutant("batch_whole_drops_switches", "circnav_phys/sim/_kernels/batch.py",
+           "        if n_ev > 0 or n_sw > 0:\n", "        if n_ev > 0:\n",
+           ("tests/sim/test_batch_whole.py::test_runs_stepped_whole_are_the_runs_alone",),
+           "a sample's graph switches are not handed to the switch log"),
+    Mutant("batch_whole_senses_every_step", "circnav_phys/sim/_kernels/batch.py",
+           "        sc[S_NEXT_SENSE] = t + sc[S_PERIOD]\n", "        sc[S_NEXT_SENSE] = t\n",
+           ("tests/sim/test_batch_whole.py::test_runs_stepped_whole_are_the_runs_alone",),
+           "a run with a sensing period senses at every step in a batch"),
+    Mutant("pymunk_begin_not_flagged", "circnav_phys/sim/physics.py",
+           "        self.begins.append((self._owner[sa], self._owner[sb]))\n"
+           "        self.touched[0] = 1\n",
+           "        self.begins.append((self._owner[sa], self._owner[sb]))\n",
+           ("tests/sim/test_batch_whole.py::"
+            "test_pymunk_stepped_from_compiled_code_is_the_wrappers_step",),
+           "pymunk's begin callback does not tell the compiled step"),
+    Mutant("chipmunk_positions_appended", "circnav_phys/sim/_kernels/chipmunk.py",
+           "    numba.carray(_count_at(h[H_GET_FLOATS]), 1)[0] = 0  # Buffer.clear\n", "",
+           ("tests/sim/test_batch_whole.py::"
+            "test_pymunk_stepped_from_compiled_code_is_the_wrappers_step",),
+           "the positions' buffer is not cleared: each step's are appended after it"),
 )
 
 

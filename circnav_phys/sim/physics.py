@@ -27,6 +27,7 @@ import pymunk
 import pymunk.batch as batch
 
 from ..scenario.obstacles import OBSTACLE_COLLISION_TYPE, ObstacleGeometry, obstacle_shapes
+from ._kernels import chipmunk
 
 __all__ = ["AGENT_COLLISION_TYPE", "Physics"]
 
@@ -59,6 +60,10 @@ class Physics:
         self._force = np.zeros(0)
         self._flat = np.zeros(0)  # pymunk's rows of positions (a view of _read's array)
         self.row_col = np.zeros(0, dtype=np.int64)  # pymunk's body order -> column
+        self._c_data: tuple[Any, Any] | None = None  # c_handles' pmBatchedData
+        #: set to 1 by a begin callback (agent or obstacle), for a compiled caller that
+        #: cannot see ``begins`` (sim/batch.py shares its own array's element here)
+        self.touched = np.zeros(1, dtype=np.int64)
         self.space.on_collision(AGENT_COLLISION_TYPE, AGENT_COLLISION_TYPE,
                                 begin=self._on_begin, separate=self._on_separate)
 
@@ -154,17 +159,33 @@ class Physics:
         self._read.clear()
         batch.get_space_bodies(self.space, batch.BodyFields.POSITION, self._read)
 
+    def c_handles(self) -> npt.NDArray[np.uint64]:
+        """What a compiled call needs to do :meth:`drive` and :meth:`step` in ``record``
+        mode (sim/_kernels/chipmunk.py's row of handles, on this run's own buffers: the
+        same C calls; sim/batch.py steps a batch's spaces so). Valid for the whole run:
+        the buffers and the space keep their addresses."""
+        if self.solid:
+            raise ValueError("a solid world's servo is computed in Python: no handles")
+        if self._c_data is None:
+            self._c_data = (  # kept alive with the world
+                chipmunk.batched_data(batch.BodyFields.VELOCITY.value, self._write),
+                chipmunk.batched_data(batch.BodyFields.POSITION.value, self._read))
+        setter, getter = self._c_data
+        return chipmunk.handles(self.space, setter, self._write, getter, self._read)
+
     # ------------------------------------------------------------------ callbacks
 
     def _on_begin(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
         sa, sb = arbiter.shapes
         self.begins.append((self._owner[sa], self._owner[sb]))
+        self.touched[0] = 1
 
     def _on_separate(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
         self.separates += 1
 
     def _on_obstacle(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
         sa, sb = arbiter.shapes
+        self.touched[0] = 1
         if sa in self._owner:
             self.obstacle_begins.append((self._owner[sa], self._obstacle_of[sb]))
         else:

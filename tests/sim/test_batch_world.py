@@ -18,15 +18,42 @@ from tests.sim.batch_cases import differences, mixed
 
 
 def _spy(monkeypatch: pytest.MonkeyPatch) -> list[int]:
-    """The number of worlds in each batched after_physics call."""
+    """The number of worlds whose space each batch step stepped in its compiled calls (a
+    world stepped whole and left before its physics not counted), one step a call."""
+    monkeypatch.setattr(sbatch, "STEPS_PER_CALL", 1)
     sizes: list[int] = []
-    real = sbatch.kbatch.after_physics_all
+    steps: list[Any] = []  # the step of each entry of sizes (its ``gone`` set itself)
+    now: list[Any] = [None]
+    early = (sbatch.kbatch.SENSED, sbatch.kbatch.COMMITTED, sbatch.kbatch.GUIDED)
 
-    def spy(states: Any, idx: np.ndarray, *rest: Any) -> None:
-        sizes.append(idx.size)
-        real(states, idx, *rest)
+    def count(n: int) -> None:
+        if steps and steps[-1] is now[0]:
+            sizes[-1] += n
+        else:
+            sizes.append(n)
+            steps.append(now[0])
 
-    monkeypatch.setattr(sbatch.kbatch, "after_physics_all", spy)
+    def mark(real: Any) -> Any:
+        def stage(*args: Any) -> None:
+            now[0] = args[-2]  # the step's gone set, shared by both kinds
+            real(*args)
+        return stage
+
+    real_whole, real_staged = sbatch.kbatch.step_all, sbatch.kbatch.physics_all
+
+    def whole(states: Any, idx: np.ndarray, raycast: bool, handles: Any, touched: Any,
+              steps: int, stage: np.ndarray, *rest: Any) -> None:
+        real_whole(states, idx, raycast, handles, touched, steps, stage, *rest)
+        count(int(np.isin(stage[:idx.size], early, invert=True).sum()))
+
+    def staged(states: Any, idx: np.ndarray, *rest: Any) -> None:
+        real_staged(states, idx, *rest)
+        count(idx.size)
+
+    monkeypatch.setattr(sbatch, "_step_whole", mark(sbatch._step_whole))
+    monkeypatch.setattr(sbatch, "_step_staged", mark(sbatch._step_staged))
+    monkeypatch.setattr(sbatch.kbatch, "step_all", whole)
+    monkeypatch.setattr(sbatch.kbatch, "physics_all", staged)
     return sizes
 
 

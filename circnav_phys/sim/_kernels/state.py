@@ -18,12 +18,22 @@ __all__ = ["FIELDS", "StepState", "new_state"]
 
 # scalars (float64)
 S_T, S_DT, S_TX, S_TY, S_THR, S_RADIUS, S_DEFAULT_SIGMA, S_T_NEW = range(8)
-N_SCALARS = 8
+# ... and the slots only a batch's compiled step uses (sim/batch.py writes them from the
+# world before it and reads them back after; a run alone keeps these in Python): the
+# clock, the next sample's time and the sensor's period, the contact log's smallest
+# distance and its time
+S_CLOCK, S_NEXT_SENSE, S_PERIOD, S_MIN_D, S_MIN_T = range(8, 13)
+N_SCALARS = 13
 # flags (int64)
 (F_STATIC, F_ESTIMATE, F_RATE_BODY, F_RAYCAST, F_SAMPLES, F_DEPTH, F_N_ORDER, F_SAMPLED,
  F_DENSE_MAX, F_BRUTE_MAX, F_N_OBS, F_N_LIVE, F_GIVEN, F_LAZY, F_TAIL_STRIDE,
  F_TAIL_COUNT, F_STEP, F_DELAY, F_COMM, F_DL_COUNT, F_RATE_NOW) = range(21)
-N_FLAGS = 21
+# ... the batch's (as above): the step count, the step last sensed, the run's steps; the
+# recorder's rows, last recorded step, whether the previous row's command is filled,
+# its every and summary mode; whether the contact log has an episode open
+(F_K, F_SENSED_K, F_N_STEPS, F_REC_N, F_REC_LAST_K, F_REC_FILLED, F_REC_EVERY,
+ F_SUMMARY, F_OPEN) = range(21, 30)
+N_FLAGS = 30
 
 #: The fields, in constructor order.
 FIELDS = (
