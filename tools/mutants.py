@@ -619,7 +619,8 @@ MUTANTS: tuple[Mutant, ...] = (
            "the smallest distance's time counted from the step's end, not its start"),
     Mutant("batch_whole_drops_switches", "circnav_phys/sim/_kernels/batch.py",
            "        if n_ev > 0 or n_sw > 0:\n", "        if n_ev > 0:\n",
-           ("tests/sim/test_batch_whole.py::test_runs_stepped_whole_are_the_runs_alone",),
+           ("tests/sim/test_batch_whole.py::"
+            "test_graph_switches_stepped_whole_are_logged_as_alone",),
            "a sample's graph switches are not handed to the switch log"),
     Mutant("batch_whole_senses_every_step", "circnav_phys/sim/_kernels/batch.py",
            "        sc[S_NEXT_SENSE] = t + sc[S_PERIOD]\n", "        sc[S_NEXT_SENSE] = t\n",

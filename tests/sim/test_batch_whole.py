@@ -151,3 +151,27 @@ def test_a_touch_only_pymunk_saw_hands_the_step_to_python():
                            1, out.stage, out.trio, out.value)
     assert out.stage[0] == sbatch.kbatch.AFTER and out.trio[0, 1] == 0  # no close pair
     assert out.stage[1] == sbatch.kbatch.DONE
+
+
+def test_graph_switches_stepped_whole_are_logged_as_alone(monkeypatch):
+    """Case 2's switching graph (ray-cast) changes out-neighbours within 0.1 s: each
+    sample's switches are handed to the world's switch log at the step they happen."""
+    import yaml
+
+    from tests.paths import ROOT
+
+    sizes, stages = _spy_whole(monkeypatch)
+    base = yaml.safe_load((ROOT / "scenarios" / "paper" / "case2_switching.yaml").read_text())
+    mappings = []
+    for k in range(3):
+        m = copy.deepcopy(base)
+        m["duration"], m["seed"], m["recording"] = 0.3, k, {"keep": "summary"}
+        m["agents"][1]["heading"] = float(m["agents"][1]["heading"]) + 0.001 * k
+        mappings.append(m)
+    scenarios = [scenario_from_mapping(m) for m in mappings]
+    assert all(compiled_reason(World(s)) is None for s in scenarios)
+    together = simulate_batch(scenarios)
+    for s, r in zip(scenarios, together, strict=True):
+        assert differences(simulate(s), r) == []
+        assert r.switches  # the graph did switch
+    assert sbatch.kbatch.COMMITTED in stages and max(sizes) == 3
