@@ -13,20 +13,26 @@ Python-law path.
 Kernels are compiled on first use and cached on disk (``cache=True``: next to the
 sources, or in numba's user cache directory when the package directory is read-only),
 so the compile cost is paid once per install: :func:`circnav_phys.sim.warmup.warm_up` compiles
-every kernel and reports how long it took and whether the cache served it.
+the kernels a scenario needs, in two processes where there are two cores, and reports how
+long it took and whether the cache served it. Several processes may fill one cache at
+once: each kernel's cache files are written under the directory's lock
+(:class:`_LockedIndex`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
-from collections.abc import Callable
+import itertools
+import os
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, TypeVar
 
 from numba.core import caching, types
 from numba.core.registry import CPUDispatcher
 
-__all__ = ["jit"]
+__all__ = ["cache_lock", "jit"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -75,6 +81,61 @@ class _UserWide(_Kernels, caching.UserWideCacheLocator):
 # own order of preference.
 caching.CacheImpl._locator_classes[:0] = [_UserProvided, _InTree, _UserWide]
 
+#: The lock file in a cache directory: one writer at a time (:class:`_LockedIndex`).
+LOCK_NAME = "circnav-kernels.lock"
+
+
+@contextlib.contextmanager
+def cache_lock(directory: str) -> Iterator[None]:
+    """Hold the cache directory's write lock (an exclusive ``flock`` on its
+    :data:`LOCK_NAME`; where ``fcntl`` is missing, no lock: numba's own behaviour)."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield
+        return
+    with open(os.path.join(directory, LOCK_NAME), "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+class _LockedIndex(caching.IndexDataCacheFile):
+    """numba's index and data files of one kernel, written so that processes compiling
+    into the same cache at once (:mod:`circnav_phys.sim.warmup` compiles in two) cannot
+    mix them up. numba reads the index, picks the first free data file number, writes
+    the index, then the data, with no lock: two processes adding two signatures of one
+    kernel at once both pick number 1, and the index can then name the other
+    signature's code for a signature (a wrong function called, or a crash). Here the
+    read-pick-write is under the directory's lock, and the data file is written before
+    the index names it (a reader never finds an entry whose file is not there yet)."""
+
+    def save(self, key: Any, data: Any) -> None:
+        with cache_lock(self._cache_path):
+            overloads = self._load_index()
+            name = overloads.get(key)
+            if name is None:
+                taken = set(overloads.values())
+                name = next(n for n in map(self._data_name, itertools.count(1))
+                            if n not in taken)
+            self._save_data(name, data)
+            if overloads.get(key) != name:
+                overloads[key] = name
+                self._save_index(overloads)
+
+
+class _Cache(caching.FunctionCache):
+    """numba's cache of one kernel, with :class:`_LockedIndex` as its files."""
+
+    def __init__(self, py_func: Any) -> None:
+        super().__init__(py_func)
+        self._cache_file = _LockedIndex(cache_path=self._cache_path,
+                                        filename_base=self._impl.filename_base,
+                                        source_stamp=self._impl.locator.get_source_stamp())
+
+
 class _Kernel(CPUDispatcher):
     """numba's dispatcher, except that a call from another kernel with a constant argument
     (``f(x, 0)``) compiles ``f`` for the argument's type (int64), not for the literal
@@ -87,6 +148,9 @@ class _Kernel(CPUDispatcher):
         args = tuple(types.unliteral(a) for a in args)
         kws = {k: types.unliteral(v) for k, v in kws.items()}
         return super().get_call_template(args, kws)
+
+    def enable_caching(self) -> None:
+        self._cache = _Cache(self.py_func)
 
 
 def jit(fn: F) -> F:
