@@ -127,19 +127,20 @@ def _warn_if_long(progress: Callable[[float], None] | None, quiet: bool,
 def _load_kernels(scenario: Scenario, quiet: bool) -> None:
     """Load the compiled kernels a run of ``scenario`` needs, compiling those this
     installation has not yet (once; then cached on disk): say so, how long it is
-    expected to take, and how long it took."""
-    from ..sim.warmup import cache_directory, expected_seconds, uncached, warm_up
+    expected to take on this machine, and how long it took."""
+    from ..sim.warmup import cache_directory, compile_estimate, uncached, warm_up
 
     missing = uncached(scenario)
     if missing and not quiet:
         where, _ = cache_directory(scenario)
         _emit("circnav: compiling the simulation kernels this scenario needs (once after"
-              f" installation; about {expected_seconds(parts=missing):.0f} s on an idle"
-              f" core, longer on a busy machine; cached in {where})", sys.stderr)
+              f" installation; {compile_estimate(missing)}; cached in {where})", sys.stderr)
     report = warm_up(scenario)
     if report["compiled"] and not quiet:
-        _emit(f"circnav: compiled the simulation kernels in {report['seconds']:.0f} s; later"
-              " runs load them from the cache", sys.stderr)
+        _emit(f"circnav: compiled the simulation kernels in {report['seconds']:.0f} s"
+              f" ({report['cpu']:.0f} s of CPU in {report['processes']}"
+              f" process{'es' if report['processes'] > 1 else ''}); later runs load them"
+              " from the cache", sys.stderr)
 
 
 def run_command(args: argparse.Namespace) -> int:

@@ -262,6 +262,10 @@ class WorldArrays:
     def _state(self) -> None:
         """Bundle the arrays for the compiled phases (after the agent set or a buffer
         changed: the bundle holds the arrays, not copies)."""
+        self._st = kstate.new_state(*self._state_arrays())
+
+    def _state_arrays(self) -> tuple[np.ndarray, ...]:
+        """The arrays of the bundle, in :data:`~._kernels.state.FIELDS` order."""
         rec = self._rec
         arrays = dict(
             ids=self.ids, pos=self.pos, gamma=self.gamma, u=self.u, speed=self.speed,
@@ -290,5 +294,5 @@ class WorldArrays:
             effort=self._effort,
             scalars=self._scalars,
             flags=self._flags)
-        self._st = kstate.new_state(*(arrays[name] for name in kstate.FIELDS))
+        return tuple(arrays[name] for name in kstate.FIELDS)
 

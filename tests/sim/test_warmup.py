@@ -6,6 +6,7 @@ tools/bench_compile.py, not here.)"""
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import textwrap
@@ -134,23 +135,78 @@ def test_the_warm_up_of_a_scenario_with_obstacles_and_delays_covers_its_run():
 
 
 def test_the_expected_time_counts_only_the_parts_not_cached_yet(tmp_path, monkeypatch):
-    """With the common phases and ideal sensing in the cache, a ray-cast run is expected
-    to compile the ray-cast part alone; with an empty cache, all of its parts."""
+    """With the common phases and ideal sensing in the cache (their index entries, for
+    the signatures a run calls them with and these sources), a ray-cast run is expected
+    to compile the ray-cast part alone; with an empty cache, all of its parts; an entry
+    written by other sources does not count."""
     from numba.core import config
+    from numba.core.registry import CPUDispatcher
 
     from circnav_phys.scenario.model import load_scenario
-    from circnav_phys.sim import warmup
+    from circnav_phys.sim import _kernels, warmup
 
     monkeypatch.setattr(config, "CACHE_DIR", str(tmp_path))
+    for module in warmup._MODULES:  # every kernel's cache in tmp_path
+        for kernel in vars(module).values():
+            if isinstance(kernel, CPUDispatcher):
+                monkeypatch.setattr(kernel, "_cache", _kernels._Cache(kernel.py_func))
     case1 = load_scenario(_CASE1)
     path = warmup._cache_path()
     assert path is not None and str(path).startswith(str(tmp_path))
     assert warmup.uncached(case1) == ("common", "raycast")
     assert warmup.cache_directory(case1) == (path, False)
     path.mkdir(parents=True, exist_ok=True)
-    for part in ("common", "ideal"):
-        for name in ENTRY_POINTS[part]:
-            (path / f"step.{name}-1.py311.nbi").touch()
+
+    def index(kernel, sig, stamp=None):  # type: ignore[no-untyped-def]
+        cache = kernel._cache
+        files = cache._cache_file if stamp is None else _kernels._LockedIndex(
+            cache_path=cache.cache_path, filename_base=cache._impl.filename_base,
+            source_stamp=stamp)
+        files._save_index({cache._index_key(sig, kernel.targetctx.codegen()): "k.1.nbc"})
+
+    plan = warmup._plan(("common", "ideal"))
+    for _, kernel, sig in plan:
+        index(kernel, sig)
     assert warmup.uncached(case1) == ("raycast",)
     assert warmup.expected_seconds(parts=("raycast",)) < expected_seconds(case1)
     assert warmup.cache_directory(load_scenario(_DEFAULT)) == (path, True)
+    _, kernel, sig = plan[-1]
+    index(kernel, sig, stamp="other sources")
+    assert warmup.uncached(load_scenario(_DEFAULT)) == ("ideal",)
+
+
+def test_the_entry_points_split_into_groups_of_about_equal_compile_time():
+    from circnav_phys.sim import warmup
+
+    names = warmup._names(warmup.features(None))
+    assert "new_state" in names and len(names) == len(set(names)) == len(warmup.ENTRY_SECONDS)
+    one, two = warmup.split(names, 2)
+    assert sorted(one + two) == sorted(names)
+    cost = [sum(warmup.ENTRY_SECONDS[n] for n in g) for g in (one, two)]
+    # the longest first, each into the group done first: they end within the longest one
+    # of each other (the second group starting START_SECONDS late)
+    assert abs(cost[0] - (cost[1] + warmup.START_SECONDS)) <= max(warmup.ENTRY_SECONDS.values())
+    assert max(cost) < 0.6 * sum(cost)
+    assert warmup.split(names, 1) == [sorted(names, key=lambda n: -warmup.ENTRY_SECONDS[n])]
+    assert warmup.split(["commit"], 2) == [["commit"]]  # no empty second process
+    parts = ("common", "ideal")
+    assert warmup.expected_wall(parts=parts, processes=1) == expected_seconds(parts=parts)
+    assert (expected_seconds(parts=parts) / 2 <= warmup.expected_wall(parts=parts, processes=2)
+            < 0.7 * expected_seconds(parts=parts))
+
+
+def test_the_message_states_the_time_on_this_machine_idle_and_at_its_load(monkeypatch):
+    from circnav_phys.sim import warmup
+
+    monkeypatch.setattr(warmup, "cores", lambda: 2)
+    parts = ("common", "ideal")
+    idle = warmup.expected_wall(parts=parts, processes=2)
+    monkeypatch.setattr(os, "getloadavg", lambda: (0.1, 0.1, 0.1))
+    assert warmup.compile_estimate(parts) == (
+        f"about {idle:.0f} s in 2 processes on this machine's 2 cores when idle")
+    monkeypatch.setattr(os, "getloadavg", lambda: (6.0, 6.0, 6.0))
+    assert warmup.compile_estimate(parts).endswith(
+        f", about {4 * idle:.0f} s at its load average now (6.0)")  # 8 runnable, 2 cores
+    monkeypatch.setattr(warmup, "cores", lambda: 1)
+    assert warmup.compile_estimate(parts, processes=1).startswith(
+        f"about {expected_seconds(parts=parts):.0f} s on one core when idle")

@@ -9,12 +9,14 @@ scalar slots ``scalars`` and ``flags`` are indexed by the constants below.
 
 from __future__ import annotations
 
-from numba import types
+from typing import Any
+
+from numba import typeof, types
 from numba.experimental import structref
 
 from . import jit
 
-__all__ = ["FIELDS", "StepState", "new_state"]
+__all__ = ["FIELDS", "StepState", "new_state", "state_type"]
 
 # scalars (float64)
 S_T, S_DT, S_TX, S_TY, S_THR, S_RADIUS, S_DEFAULT_SIGMA, S_T_NEW = range(8)
@@ -75,6 +77,13 @@ class StepState(structref.StructRefProxy):  # type: ignore[misc]
 
 
 structref.define_proxy(StepState, StepStateType, list(FIELDS))
+
+
+def state_type(arrays: tuple[Any, ...]) -> StepStateType:
+    """numba's type of the :class:`StepState` that :func:`new_state` makes of ``arrays``
+    (in :data:`FIELDS` order), without compiling anything: what the phases are
+    compiled for (sim/warmup.py compiles them ahead of a run)."""
+    return StepStateType([(name, typeof(a)) for name, a in zip(FIELDS, arrays, strict=True)])
 
 
 @jit
