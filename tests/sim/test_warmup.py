@@ -210,3 +210,38 @@ def test_the_message_states_the_time_on_this_machine_idle_and_at_its_load(monkey
     monkeypatch.setattr(warmup, "cores", lambda: 1)
     assert warmup.compile_estimate(parts, processes=1).startswith(
         f"about {expected_seconds(parts=parts):.0f} s on one core when idle")
+
+
+def test_a_large_test_run_compiles_the_missing_kernels_first_and_a_small_one_does_not(
+        monkeypatch):
+    """tests/conftest.py: a session of WARM_UP_FROM tests or more warms up every part
+    once before its tests, saying so; a smaller one, a collect-only one or one whose
+    kernels are all cached does not."""
+    from types import SimpleNamespace
+
+    from circnav_phys.sim import warmup
+    from tests import conftest
+
+    calls: list[object] = []
+    lines: list[str] = []
+    missing: tuple[str, ...] = ("common", "raycast")
+    monkeypatch.setattr(warmup, "uncached", lambda scenario=None: missing)
+    monkeypatch.setattr(warmup, "warm_up", lambda scenario=None: calls.append(scenario) or {
+        "seconds": 20.0, "cpu": 40.0, "processes": 2})
+    reporter = SimpleNamespace(write_line=lines.append)
+
+    def session(n: int, collect_only: bool = False) -> SimpleNamespace:
+        return SimpleNamespace(items=[None] * n, config=SimpleNamespace(
+            option=SimpleNamespace(collectonly=collect_only),
+            pluginmanager=SimpleNamespace(get_plugin=lambda name: reporter)))
+
+    conftest.pytest_collection_finish(session(conftest.WARM_UP_FROM - 1))
+    conftest.pytest_collection_finish(session(conftest.WARM_UP_FROM, collect_only=True))
+    assert calls == [] and lines == []
+    conftest.pytest_collection_finish(session(conftest.WARM_UP_FROM))
+    assert calls == [None]
+    assert lines[0].startswith("compiling the simulation kernels first, once (common, raycast;")
+    assert lines[1] == "compiled the simulation kernels in 20 s (40 s of CPU in 2 processes)"
+    missing = ()
+    conftest.pytest_collection_finish(session(conftest.WARM_UP_FROM))
+    assert calls == [None]
