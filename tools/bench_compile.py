@@ -4,6 +4,8 @@
     python tools/bench_compile.py --scenario FILE      # warm_up(scenario), then its run
     python tools/bench_compile.py --parts              # sim.warmup's parts, one
                                                        # after another
+    python tools/bench_compile.py --scenario FILE --processes 2   # as circnav run
+                                                       # compiles on two cores
 
 Each measurement runs in a fresh process with ``NUMBA_CACHE_DIR`` an empty temporary
 directory, so every kernel is compiled. It listens to numba's ``numba:compile`` events
@@ -11,8 +13,12 @@ directory, so every kernel is compiled. It listens to numba's ``numba:compile`` 
 ``numba:run_pass`` events, and times each with CPU time (``time.process_time``), which a
 shared machine moves less than wall time: *exclusive* is a kernel's own compile, without
 the callees compiled inside it. Prints the kernels by exclusive CPU, the compiler passes,
-and the totals (CPU and wall). Not a test; figures go in docs/performance.md with the
-machine's load.
+and the totals (CPU and wall). ``--processes 2`` lets the warm-up compile in two
+processes (the default is one, so that every compile is seen here): the kernels listed
+are then this process's alone, and the warm-up's report gives each process's CPU and
+the wall time that would take on idle cores (the longer process's CPU, then this
+one's after it). Not a test; figures go in docs/performance.md with the machine's
+load.
 """
 
 from __future__ import annotations
@@ -31,7 +37,8 @@ from typing import Any
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _profile(scenario_file: str | None, parts: list[str] | None) -> dict[str, Any]:
+def _profile(scenario_file: str | None, parts: list[str] | None,
+             processes: int) -> dict[str, Any]:
     """In this process (an empty cache): compile, and record each compile."""
     from numba.core import event as ev
 
@@ -72,25 +79,28 @@ def _profile(scenario_file: str | None, parts: list[str] | None) -> dict[str, An
     from circnav_phys.sim import warmup
     from circnav_phys.sim.world import simulate
 
-    phases: dict[str, dict[str, float]] = {}
+    phases: dict[str, dict[str, Any]] = {}
 
     def timed(name: str, fn: Any) -> Any:
         n0, c0, w0 = len(done), time.process_time(), time.perf_counter()
         out = fn()
         phases[name] = {"cpu": time.process_time() - c0, "wall": time.perf_counter() - w0,
                         "compiles": len(done) - n0}
+        if isinstance(out, dict) and "cpu_each" in out:
+            phases[name]["warm_up"] = out
         return out
 
     if parts is not None:
         # each part's own cost: the common phases with ideal sensing first (a run needs
         # both), then each other part added to what is compiled already
         for part in ("ideal", "raycast", "obstacles", "delays"):
-            timed(part, lambda part=part: warmup.warm_up(None, parts=("common", part)))
+            timed(part, lambda part=part: warmup.warm_up(None, parts=("common", part),
+                                                         processes=processes))
     elif scenario_file is None:
-        timed("warm_up()", warmup.warm_up)
+        timed("warm_up()", lambda: warmup.warm_up(processes=processes))
     else:
         scenario = load_scenario(scenario_file)
-        timed("warm_up(scenario)", lambda: warmup.warm_up(scenario))
+        timed("warm_up(scenario)", lambda: warmup.warm_up(scenario, processes=processes))
         timed("the run", lambda: simulate(scenario))
     by: dict[str, dict[str, float]] = defaultdict(lambda: {"sigs": 0, "excl": 0.0})
     passes: dict[str, float] = defaultdict(float)
@@ -109,16 +119,20 @@ def main() -> None:
     p.add_argument("--parts", action="store_true",
                    help="the parts of sim.warmup.ENTRY_POINTS one after another: the common"
                    " phases with ideal sensing, then ray-cast sensing, obstacles, delays")
+    p.add_argument("--processes", type=int, default=1,
+                   help="processes the warm-up compiles in (default 1: every compile seen"
+                   " here; circnav run uses sim.warmup.default_processes())")
     p.add_argument("--json", help="also write the figures here")
     p.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = p.parse_args()
     if args.child:
         parts = ["parts"] if args.parts else None
-        print(json.dumps(_profile(args.scenario, parts)))
+        print(json.dumps(_profile(args.scenario, parts, args.processes)))
         return
     with tempfile.TemporaryDirectory() as tmp:
         env = dict(os.environ, NUMBA_CACHE_DIR=tmp)
-        cmd = [sys.executable, __file__, "--child"] + (["--parts"] if args.parts else [])
+        cmd = [sys.executable, __file__, "--child", "--processes", str(args.processes)] + (
+            ["--parts"] if args.parts else [])
         if args.scenario:
             cmd += ["--scenario", args.scenario]
         load0 = os.getloadavg()
@@ -147,7 +161,16 @@ def main() -> None:
     print("\nphases:")
     for name, ph in r["phases"].items():
         print(f"  {name:24} {ph['cpu']:7.2f} s CPU {ph['wall']:7.2f} s wall"
-              f" ({ph['compiles']} compiles)")
+              f" ({ph['compiles']} compiles here)")
+        w = ph.get("warm_up")
+        if w:
+            each = w["cpu_each"]
+            idle = max(each) + ph["cpu"] - each[0]
+            print(f"    in {w['processes']} processes: {w['compiled']} compiled, CPU s each"
+                  f" {', '.join(f'{c:.2f}' for c in each)} (the others' from their start),"
+                  f" {w['cpu']:.2f} in all; on idle cores about {idle:.1f} s wall")
+            for i, g in enumerate(w["groups"]):
+                print(f"      process {i + 1}: {', '.join(g)}")
     print(f"\nwhole process {wall:.1f} s wall; load average {load0[0]:.2f} before,"
           f" {r['load'][1][0]:.2f} after ({os.cpu_count()} cores)")
     if args.json:

@@ -330,7 +330,10 @@ def warm_up(scenario: Scenario | None = None, parts: tuple[str, ...] | None = No
     processes; a first run after install), ``from_cache`` those this process loaded
     from the on-disk cache (including those another process compiled during the
     call), ``processes`` the processes that compiled, ``cpu`` their CPU seconds
-    (the others' from their start); ``errors`` what a failed process said (its
+    (the others' from their start); with more than one process, ``groups`` the
+    entry points each compiled (this one's first) and ``cpu_each`` the CPU seconds
+    of each until its group was compiled (what the wall time would be on idle
+    cores, with the tiny run after it); ``errors`` what a failed process said (its
     entry points were then compiled here).
     """
     parts = features(scenario) if parts is None else parts
@@ -339,6 +342,8 @@ def warm_up(scenario: Scenario | None = None, parts: tuple[str, ...] | None = No
     start, cpu0 = time.perf_counter(), time.process_time()
     children: list[subprocess.Popen[str]] = []
     results: list[dict[str, Any]] = []
+    groups: list[list[str]] = []
+    own = 0.0
     try:
         if n > 1 and _cache_path() is not None:
             plan = [entry for entry in _plan(parts) if not _cached(entry[1], entry[2])]
@@ -347,6 +352,7 @@ def warm_up(scenario: Scenario | None = None, parts: tuple[str, ...] | None = No
             for name, kernel, sig in plan:
                 if name in groups[0]:
                     kernel.compile(sig)
+            own = time.process_time() - cpu0
             results = [_finish(child) for child in children]
         for model in _models(parts):
             simulate(_tiny(model, "obstacles" in parts, "delays" in parts))
@@ -362,6 +368,8 @@ def warm_up(scenario: Scenario | None = None, parts: tuple[str, ...] | None = No
         "compiled": compiled - compiled0 + sum(r["compiled"] for r in results),
         "from_cache": from_cache - from_cache0, "processes": 1 + len(children),
         "cpu": time.process_time() - cpu0 + sum(r["cpu"] for r in results)}
+    if children:
+        report.update(groups=groups, cpu_each=[own] + [r["cpu"] for r in results])
     errors = [r["error"] for r in results if "error" in r]
     if errors:
         report["errors"] = errors
