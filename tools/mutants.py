@@ -604,6 +604,42 @@ MUTANTS: tuple[Mutant, ...] = (
            "    if view > 1e300:\n        n_q = pos.shape[0]\n",
            ("tests/sim/test_backup_view.py",),
            "safety.range ignored: the filter reads the sensor's sightings whatever its view"),
+    # ---- branch h23c: the first run's compile in two processes (issue 23 item 4)
+    Mutant("cache_saves_unlocked", "circnav_phys/sim/_kernels/__init__.py",
+           "        with cache_lock(self._cache_path):\n",
+           "        with contextlib.nullcontext():\n",
+           ("tests/sim/test_compile_cache.py",),
+           "two processes saving into one kernel cache at once can pair a signature with"
+           " another's code"),
+    Mutant("warm_up_one_group", "circnav_phys/sim/warmup.py",
+           "        i = min(range(len(groups)), key=done.__getitem__)\n",
+           "        i = 0\n",
+           ("tests/sim/test_warmup.py::"
+            "test_the_entry_points_split_into_groups_of_about_equal_compile_time",),
+           "the warm-up's split leaves the second process nothing to compile"),
+    Mutant("warm_up_index_unread", "circnav_phys/sim/warmup.py",
+           "        return key in cache._cache_file._load_index()\n",
+           "        return True\n",
+           ("tests/sim/test_warmup.py::"
+            "test_the_expected_time_counts_only_the_parts_not_cached_yet",),
+           "every entry point counts as cached: nothing is compiled ahead, the message is"
+           " not shown"),
+    Mutant("warm_up_wrong_signature", "circnav_phys/sim/warmup.py",
+           '         "after_physics": (types.int64, types.boolean),\n',
+           '         "after_physics": (types.int64, types.int64),\n',
+           ("tests/sim/test_warmup.py::test_the_planned_signatures_are_those_the_world_calls",),
+           "the warm-up compiles after_physics for a signature the world never calls"),
+    Mutant("warm_up_no_second_process", "circnav_phys/sim/warmup.py",
+           "            children = [_start(parts, group) for group in groups[1:]]\n",
+           "            children = []\n",
+           ("tests/sim/test_warmup_parallel.py",),
+           "the second group is compiled by nobody ahead, then here in the tiny run"),
+    Mutant("test_run_warm_up_threshold", "tests/conftest.py",
+           "    if len(session.items) < WARM_UP_FROM or session.config.option.collectonly:\n",
+           "    if len(session.items) <= WARM_UP_FROM or session.config.option.collectonly:\n",
+           ("tests/sim/test_warmup.py::"
+            "test_a_large_test_run_compiles_the_missing_kernels_first_and_a_small_one_does_not",),
+           "a session of exactly WARM_UP_FROM tests does not compile first"),
 )
 
 

@@ -245,3 +245,26 @@ def test_a_large_test_run_compiles_the_missing_kernels_first_and_a_small_one_doe
     missing = ()
     conftest.pytest_collection_finish(session(conftest.WARM_UP_FROM))
     assert calls == [None]
+
+
+_SIGNATURES = textwrap.dedent("""
+    import json
+    from circnav_phys.sim import warmup
+    from circnav_phys.sim.world import simulate
+
+    parts = warmup.features(None)
+    for model in ("ideal", "raycast"):  # as a run calls them, nothing planned
+        simulate(warmup._tiny(model, True, True))
+    print(json.dumps([[name, sig in kernel.overloads, len(kernel.overloads)]
+                      for name, kernel, sig in warmup._plan(parts)]))
+""")
+
+
+def test_the_planned_signatures_are_those_the_world_calls():
+    """In a fresh process, after worlds with every feature ran (no warm-up): each entry
+    point was called with exactly the signature the warm-up compiles it for."""
+    done = subprocess.run([sys.executable, "-c", _SIGNATURES], capture_output=True,
+                          text=True, cwd=ROOT, check=True)
+    got = json.loads(done.stdout.splitlines()[-1])
+    assert {name for name, _, _ in got} == {"new_state"}.union(*ENTRY_POINTS.values())
+    assert all(found and n == 1 for _, found, n in got), got
