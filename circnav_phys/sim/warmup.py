@@ -213,9 +213,11 @@ def default_processes() -> int:
 
 def compile_estimate(parts: tuple[str, ...], processes: int | None = None) -> str:
     """How long compiling ``parts`` from an empty cache will take here, in words: the
-    wall seconds on this machine's cores when idle (:func:`expected_wall`) and, when
-    its load average says other work shares them, at that load (each runnable process
-    gets an equal share of the cores)."""
+    wall seconds on this machine's cores when idle (:func:`expected_wall`),
+    and whether its load average says other work shares them now. (No figure for a
+    busy machine: where the scheduler shares the cores between sessions, as Linux's
+    autogroups do, a session gets its share however many processes it runs, so the
+    load average does not say how long; docs/performance.md.)"""
     n = default_processes() if processes is None else processes
     used = len(split(_names(parts), n))
     idle = expected_wall(parts=parts, processes=n)
@@ -223,9 +225,9 @@ def compile_estimate(parts: tuple[str, ...], processes: int | None = None) -> st
              else "on one core")
     text = f"about {idle:.0f} s {where} when idle"
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else 0.0
-    busy = idle * max(1.0, (load + used) / cores())
-    if busy > 1.25 * idle:
-        text += f", about {busy:.0f} s at its load average now ({load:.1f})"
+    if load > cores() - used + 0.5:
+        text += (f"; longer now: other work keeps the cores busy (load average {load:.1f}"
+                 f" on {cores()} core{'s' if cores() > 1 else ''})")
     return text
 
 

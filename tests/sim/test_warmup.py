@@ -195,21 +195,22 @@ def test_the_entry_points_split_into_groups_of_about_equal_compile_time():
             < 0.7 * expected_seconds(parts=parts))
 
 
-def test_the_message_states_the_time_on_this_machine_idle_and_at_its_load(monkeypatch):
+def test_the_message_states_the_time_on_this_machines_cores_and_whether_they_are_busy(monkeypatch):
     from circnav_phys.sim import warmup
 
     monkeypatch.setattr(warmup, "cores", lambda: 2)
     parts = ("common", "ideal")
     idle = warmup.expected_wall(parts=parts, processes=2)
-    monkeypatch.setattr(os, "getloadavg", lambda: (0.1, 0.1, 0.1))
+    monkeypatch.setattr(os, "getloadavg", lambda: (0.3, 0.1, 0.1))
     assert warmup.compile_estimate(parts) == (
         f"about {idle:.0f} s in 2 processes on this machine's 2 cores when idle")
     monkeypatch.setattr(os, "getloadavg", lambda: (6.0, 6.0, 6.0))
     assert warmup.compile_estimate(parts).endswith(
-        f", about {4 * idle:.0f} s at its load average now (6.0)")  # 8 runnable, 2 cores
+        "; longer now: other work keeps the cores busy (load average 6.0 on 2 cores)")
     monkeypatch.setattr(warmup, "cores", lambda: 1)
-    assert warmup.compile_estimate(parts, processes=1).startswith(
-        f"about {expected_seconds(parts=parts):.0f} s on one core when idle")
+    assert warmup.compile_estimate(parts, processes=1) == (
+        f"about {expected_seconds(parts=parts):.0f} s on one core when idle; longer now:"
+        " other work keeps the cores busy (load average 6.0 on 1 core)")
 
 
 def test_a_large_test_run_compiles_the_missing_kernels_first_and_a_small_one_does_not(
