@@ -206,9 +206,12 @@ def expected_wall(scenario: Scenario | None = None, parts: tuple[str, ...] | Non
 
 def default_processes() -> int:
     """How many processes :func:`warm_up` compiles in: two where this process may use
-    two cores or more (more would share the entry points' common callees less well
-    than they gain on this package's eleven entry points), else one."""
-    return 2 if cores() >= 2 else 1
+    two cores or more and the load average (over a minute) leaves one free, else one.
+    (More would share the entry points' common callees less well than they gain on
+    this package's eleven entry points. On a busy machine a second process gained
+    nothing and cost about a tenth more CPU, measured: docs/performance.md.)"""
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else 0.0
+    return 2 if cores() >= 2 and load < cores() - 0.5 else 1
 
 
 def compile_estimate(parts: tuple[str, ...], processes: int | None = None) -> str:

@@ -204,8 +204,10 @@ def test_the_message_states_the_time_on_this_machines_cores_and_whether_they_are
     monkeypatch.setattr(os, "getloadavg", lambda: (0.3, 0.1, 0.1))
     assert warmup.compile_estimate(parts) == (
         f"about {idle:.0f} s in 2 processes on this machine's 2 cores when idle")
+    assert warmup.default_processes() == 2
     monkeypatch.setattr(os, "getloadavg", lambda: (6.0, 6.0, 6.0))
-    assert warmup.compile_estimate(parts).endswith(
+    assert warmup.default_processes() == 1  # no core free: one process
+    assert warmup.compile_estimate(parts, processes=2).endswith(
         "; longer now: other work keeps the cores busy (load average 6.0 on 2 cores)")
     monkeypatch.setattr(warmup, "cores", lambda: 1)
     assert warmup.compile_estimate(parts, processes=1) == (
