@@ -12,6 +12,11 @@ then every ``--every``-th of them and as many ``converging`` runs (the control) 
 ``--horizon`` of 40 s, judged over its own last 5 s as the 10 s runs are.
 
     python tools/safety_control.py --unconverged ROWS --every 6 --horizon 40
+
+With ``--unbounded ROWS`` it re-runs the backup's unbounded contacts among runs that
+start and stay certified with turn-rate bounds (``--bounds``, ``--first`` of them).
+
+    python tools/safety_control.py --unbounded ROWS --first 20 --bounds 1000 100 10
 """
 
 from __future__ import annotations
@@ -124,6 +129,30 @@ def _median(values: list[float]) -> str:
     return f"{statistics.median(got):.3f}" if got else "n/a"
 
 
+def unbounded(rows_file: Path, bounds: list[float], first: int) -> None:
+    """The backup with its view and no bound: its first ``first`` runs that start and
+    stay certified yet touch, run again with each turn-rate bound in ``bounds`` (law and
+    filter alike, the backup's W = 10 rad/s unchanged): whether the contact goes with
+    the unbounded command's size (one Euler step of w dt turns the heading by w dt)."""
+    sweep = sr.load_sweep(sr.BASIN)
+    rows = [json.loads(line) for line in rows_file.read_text().splitlines() if line]
+    touched = [r["name"] for r in rows if r["config"] == "view" and r["bound"] is None
+               and r["name"].startswith("basin/") and r["outcome"] == "contact"
+               and r.get("certified_start") and r.get("certified_entries")][:first]
+    print(f"{len(touched)} runs of the backup with its view, no bound, that start and stay"
+          f" certified and touch (samples {', '.join(n.split('/')[1] for n in touched)})")
+    for bound in bounds:
+        got: Counter[str] = Counter()
+        for name in touched:
+            job = sr.sample_job(sweep, int(name.split("/")[1]))
+            row = sr._run({"name": name, "config": "view", "bound": bound,
+                           "scenario": sr._variant(job["scenario"], "view", bound),
+                           "classify": job["classify"], "stop_on_contact": True})
+            got[row["outcome"]] += 1
+        print(f"  bound {bound:g} rad/s ({bound * 1e-3:g} rad per 1 ms step at most):"
+              f" {dict(got)}", flush=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--samples", type=int, default=160)
@@ -131,7 +160,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--unconverged", type=Path, default=None, metavar="ROWS")
     p.add_argument("--every", type=int, default=6)
     p.add_argument("--horizon", type=float, default=40.0)
+    p.add_argument("--unbounded", type=Path, default=None, metavar="ROWS")
+    p.add_argument("--bounds", type=float, nargs="+", default=[1000.0, 100.0, 10.0])
+    p.add_argument("--first", type=int, default=20)
     args = p.parse_args(argv)
+    if args.unbounded is not None:
+        unbounded(args.unbounded, args.bounds, args.first)
+        return 0
     if args.unconverged is not None:
         unconverged(args.unconverged, args.every, args.horizon)
         return 0
