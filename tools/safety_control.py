@@ -22,7 +22,6 @@ start and stay certified with turn-rate bounds (``--bounds``, ``--first`` of the
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import statistics
 import sys
@@ -61,11 +60,7 @@ def _judged(sweep: Any, name: str, horizon: float | None
     data = sr._variant(job["scenario"], "view", 10.0)
     if horizon is not None:
         data["duration"] = horizon
-    scenario = sr.scenario_from_mapping(data, source=name)
-    result = sr.simulate(scenario, stop_on_contact=True)
-    thresholds = sr.Classify.model_validate(job["classify"])
-    summary = sr.summary_dict(result, sr.__version__, scenario, thresholds.tolerances())
-    outcome, _ = sr.classify(summary)
+    scenario, result, summary, outcome = sr.judged_run(data, name, job["classify"], True)
     conv = summary["convergence"]
     reasons = [r for a in conv.get("agents", {}).values() for r in a.get("reasons", [])]
     first = reasons[0] if reasons else ""
@@ -87,13 +82,11 @@ def _judged(sweep: Any, name: str, horizon: float | None
 
 def unconverged(rows_file: Path, every: int, horizon: float) -> None:
     sweep = sr.load_sweep(sr.BASIN)
-    rows = [json.loads(line) for line in rows_file.read_text().splitlines() if line]
+    rows = sr.read_rows(rows_file)
     view = [r for r in rows if r["config"] == "view" and r["bound"] == 10.0]
-    stuck = [r["name"] for r in view
-             if sr.LEGACY_OUTCOMES.get(r["outcome"], r["outcome"]) == "not_converged"]
-    good = [r["name"] for r in view
-            if sr.LEGACY_OUTCOMES.get(r["outcome"], r["outcome"]) == "converging"]
-    literal = {r["name"]: sr.LEGACY_OUTCOMES.get(r["outcome"], r["outcome"]) for r in rows
+    stuck = [r["name"] for r in view if r["outcome"] == "not_converged"]
+    good = [r["name"] for r in view if r["outcome"] == "converging"]
+    literal = {r["name"]: r["outcome"] for r in rows
                if r["config"] == "literal" and r["bound"] == 10.0}
     if literal:
         print(f"the same samples under the literal law (the rows'):"
@@ -135,7 +128,7 @@ def unbounded(rows_file: Path, bounds: list[float], first: int) -> None:
     filter alike, the backup's W = 10 rad/s unchanged): whether the contact goes with
     the unbounded command's size (one Euler step of w dt turns the heading by w dt)."""
     sweep = sr.load_sweep(sr.BASIN)
-    rows = [json.loads(line) for line in rows_file.read_text().splitlines() if line]
+    rows = sr.read_rows(rows_file)
     touched = [r["name"] for r in rows if r["config"] == "view" and r["bound"] is None
                and r["name"].startswith("basin/") and r["outcome"] == "contact"
                and r.get("certified_start") and r.get("certified_entries")][:first]

@@ -98,17 +98,35 @@ def _variant(data: dict[str, Any], config: str, bound: float | None) -> dict[str
     return out
 
 
+def judged_run(data: dict[str, Any], name: str, thresholds: dict[str, Any],
+               stop_on_contact: bool) -> tuple[Any, Any, dict[str, Any], str]:
+    """The scenario ``data`` run and judged as the sweep judges it: (scenario, result,
+    summary, outcome). Raises ScenarioError for a scenario the model refuses."""
+    scenario = scenario_from_mapping(data, source=name)
+    result = simulate(scenario, stop_on_contact=stop_on_contact)
+    tolerances = Classify.model_validate(thresholds).tolerances()
+    summary = summary_dict(result, __version__, scenario, tolerances)
+    outcome, _ = classify(summary)
+    return scenario, result, summary, outcome
+
+
+def read_rows(path: Path) -> list[dict[str, Any]]:
+    """The rows a ``--rows`` file holds, outcomes written before the rename (issue 21)
+    read as now."""
+    rows = [json.loads(line) for line in path.read_text().splitlines() if line]
+    for r in rows:
+        r["outcome"] = LEGACY_OUTCOMES.get(r["outcome"], r["outcome"])
+    return rows
+
+
 def _run(job: dict[str, Any]) -> dict[str, Any]:
     """One run: its outcome (the sweep's classification) and the filter's record."""
     try:
-        scenario = scenario_from_mapping(job["scenario"], source=job["name"])
+        _, _, summary, outcome = judged_run(job["scenario"], job["name"], job["classify"],
+                                            job["stop_on_contact"])
     except ScenarioError:  # a sample whose disks overlap at t = 0: the sweep's "invalid"
         return {"name": job["name"], "config": job["config"], "bound": job["bound"],
                 "outcome": "invalid"}
-    result = simulate(scenario, stop_on_contact=job["stop_on_contact"])
-    thresholds = Classify.model_validate(job["classify"])
-    summary = summary_dict(result, __version__, scenario, thresholds.tolerances())
-    outcome, _ = classify(summary)
     worst_r, _ = final_errors(summary)
     safety = summary.get("safety") or {}
     return {"name": job["name"], "config": job["config"], "bound": job["bound"],
@@ -496,9 +514,7 @@ def main(argv: list[str] | None = None) -> int:
     keep = args.rows is not None and not args.check
     rows = []
     if keep and args.rows.exists():
-        rows = [json.loads(line) for line in args.rows.read_text().splitlines() if line]
-        for r in rows:  # rows written before the outcome's rename (issue 21) read as now
-            r["outcome"] = LEGACY_OUTCOMES.get(r["outcome"], r["outcome"])
+        rows = read_rows(args.rows)
     if not (keep and args.from_rows):
         done = {_key(r) for r in rows}
         jobs = [j for j in _jobs(n_basin) if _key(j) not in done]
