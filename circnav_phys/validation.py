@@ -184,6 +184,13 @@ for _loader in (StrictLoader, _FastLoader):
 #: parsed, deterministically refused only with this bound).
 PARSE_FRAMES = 2_500
 
+#: Levels of nesting a document may have, checked on what was read: one rule whatever
+#: the reader. Without it the limit was the reader's (libyaml's parser refuses 1,000
+#: levels in PyYAML 6.0.5's wheels and none in 6.0.3's, which then read a 10,000-level
+#: list; the pure-Python reader runs out of :data:`PARSE_FRAMES` at about 830 levels of
+#: mappings, 1,250 of lists). A choice below all of them: a scenario has about 10.
+MAX_DEPTH = 800
+
 
 @contextmanager
 def _bounded_stack(frames: int = PARSE_FRAMES) -> Iterator[None]:
@@ -201,9 +208,42 @@ def _bounded_stack(frames: int = PARSE_FRAMES) -> Iterator[None]:
 
 def read_yaml(text: str, source: str, error: type[InputError] = InputError) -> object:
     """Parse YAML ``text``; any problem raises ``error`` with line and column. A document
-    nested deeper than :data:`PARSE_FRAMES` allows is refused as nested too deeply."""
+    nested deeper than :data:`MAX_DEPTH` levels (or than :data:`PARSE_FRAMES` allows its
+    reader) is refused as nested too deeply."""
     with _bounded_stack():
-        return _read_yaml(text, source, error)
+        data = _read_yaml(text, source, error)
+    if _depth(data) > MAX_DEPTH:
+        raise error([Issue("", "invalid YAML: document nested too deeply")], source)
+    return data
+
+
+def _depth(data: object) -> int:
+    """Levels of lists and mappings in ``data`` (a scalar: 0), without recursion. A node
+    met again (a YAML alias: an alias bomb shares nodes billions of times) is measured
+    once; a node inside itself (``&a [*a]``) counts its levels down to the repeat."""
+    if not isinstance(data, list | dict):
+        return 0
+    height: dict[int, int] = {}
+    inner: dict[int, list[Any]] = {}
+    stack: list[tuple[Any, bool]] = [(data, False)]
+    while stack:
+        node, done = stack.pop()
+        key = id(node)
+        if done:
+            height[key] = 1 + max(height[id(c)] for c in inner.pop(key))
+            continue
+        if key in height:
+            continue
+        kids = [c for c in (node.values() if type(node) is dict else node)
+                if type(c) is list or type(c) is dict]
+        if not kids:
+            height[key] = 1
+            continue
+        height[key] = 0  # in progress: a repeat inside it ends the count there
+        inner[key] = kids
+        stack.append((node, True))
+        stack.extend((c, False) for c in kids)
+    return height[id(data)]
 
 
 def _read_yaml(text: str, source: str, error: type[InputError]) -> object:

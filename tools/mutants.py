@@ -588,6 +588,11 @@ MUTANTS: tuple[Mutant, ...] = (
            "    sys.setrecursionlimit(max(old, depth + frames))\n",
            ("tests/scenario/test_fuzz.py::test_nesting_is_refused_whatever_the_recursion_limit",),
            "the reader's nesting bound is the interpreter's recursion limit, which callers raise"),
+    Mutant("yaml_depth_left_to_the_reader", "circnav_phys/validation.py",
+           "    if _depth(data) > MAX_DEPTH:\n",
+           "    if _depth(data) > 2 * MAX_DEPTH:\n",
+           ("tests/scenario/test_fuzz.py::test_the_nesting_limit_is_the_same_for_every_reader_and_kind",),
+           "the nesting limit is whatever the YAML reader has (none in PyYAML 6.0.3's libyaml)"),
     # ---- the backup filter's view (issue 22)
     Mutant("backup_reach_half", "circnav_phys/laws/safety.py",
            "    return r + 2.0 * (speed_i + speed_j) / turn_rate\n",

@@ -31,6 +31,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from pydantic import BaseModel
 
+from circnav_phys import validation
 from circnav_phys.scenario import model as scenario_module
 from circnav_phys.scenario.model import (
     MAX_AGENTS,
@@ -39,7 +40,7 @@ from circnav_phys.scenario.model import (
     ScenarioError,
     parse_scenario,
 )
-from circnav_phys.validation import read_yaml
+from circnav_phys.validation import MAX_DEPTH, read_yaml
 from tests.conftest import HEAD_ON
 from tests.paths import ROOT
 
@@ -318,6 +319,43 @@ def test_nesting_is_refused_whatever_the_recursion_limit():
         sys.setrecursionlimit(old)
     assert isinstance(exc, ScenarioError)
     assert exc.issues == [("", "invalid YAML: document nested too deeply")]
+
+
+_NESTINGS = {
+    "flow-lists": lambda n: "[" * n + "]" * n,
+    "flow-mappings": lambda n: "{a: " * n + "1" + "}" * n,
+    "block-lists": lambda n: "".join("  " * k + "-\n" for k in range(n)),
+    "block-mappings": lambda n: "".join("  " * k + "a:\n" for k in range(n)) + "  " * n + "1\n",
+}
+
+
+@pytest.mark.parametrize("reader", ["libyaml", "python"])
+@pytest.mark.parametrize("kind", list(_NESTINGS))
+def test_the_nesting_limit_is_the_same_for_every_reader_and_kind(kind, reader, monkeypatch):
+    """One limit, MAX_DEPTH levels, not the reader's: PyYAML 6.0.3's libyaml read a
+    10,000-level list (6.0.5's refuses 1,000 levels), the pure-Python reader runs out of
+    frames at ~830 levels of mappings and ~1,250 of lists. 900 levels were read by
+    libyaml (lists) and the Python reader (lists) before the limit was checked."""
+    if reader == "python":
+        monkeypatch.setattr(validation, "_FastLoader", None)
+    elif validation._FastLoader is None:
+        pytest.skip("this PyYAML has no libyaml")
+    make = _NESTINGS[kind]
+    assert validation._depth(read_yaml(make(MAX_DEPTH), "x")) == MAX_DEPTH
+    for n in (MAX_DEPTH + 1, 900):
+        with pytest.raises(validation.InputError, match="document nested too deeply"):
+            read_yaml(make(n), "x")
+
+
+def test_the_depth_counts_shared_and_self_containing_nodes_once():
+    shared: list[Any] = [1]
+    for _ in range(60):  # 2**60 paths, 61 levels
+        shared = [shared, shared]
+    itself: list[Any] = []
+    itself.append(itself)
+    assert [validation._depth(x) for x in (1, [], {"a": [1]}, shared, itself)] == [0, 1, 2, 61, 1]
+    bomb = read_yaml("a: &a [1]\nb: &b [*a, *a, *a]\nc: [*b, *b, *b]", "x")
+    assert validation._depth(bomb) == 4  # the mapping, c, b, a
 
 
 @pytest.mark.parametrize("where", ["topology", "name", "agents", "target", "physics",
