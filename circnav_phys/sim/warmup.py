@@ -228,7 +228,10 @@ def compile_estimate(parts: tuple[str, ...], processes: int | None = None) -> st
              else "on one core")
     text = f"about {idle:.0f} s {where} when idle"
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else 0.0
-    if load > cores() - used + 0.5:
+    # busy: the other work fills a core beyond those the compile leaves free (at a load
+    # of 0.7 the default run's two processes took 15 s where the message said 18:
+    # docs/performance.md, "Measured on quiet cores")
+    if load >= cores() - used + 1.0:
         text += (f"; longer now: other work keeps the cores busy (load average {load:.1f}"
                  f" on {cores()} core{'s' if cores() > 1 else ''})")
     return text

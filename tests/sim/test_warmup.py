@@ -205,6 +205,11 @@ def test_the_message_states_the_time_on_this_machines_cores_and_whether_they_are
     assert warmup.compile_estimate(parts) == (
         f"about {idle:.0f} s in 2 processes on this machine's 2 cores when idle")
     assert warmup.default_processes() == 2
+    monkeypatch.setattr(os, "getloadavg", lambda: (0.7, 0.1, 0.1))  # measured: not longer
+    assert warmup.compile_estimate(parts) == (
+        f"about {idle:.0f} s in 2 processes on this machine's 2 cores when idle")
+    monkeypatch.setattr(os, "getloadavg", lambda: (1.0, 0.1, 0.1))  # a core's worth of other work
+    assert warmup.compile_estimate(parts, processes=2).endswith("(load average 1.0 on 2 cores)")
     monkeypatch.setattr(os, "getloadavg", lambda: (6.0, 6.0, 6.0))
     assert warmup.default_processes() == 1  # no core free: one process
     assert warmup.compile_estimate(parts, processes=2).endswith(
