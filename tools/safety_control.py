@@ -17,6 +17,7 @@ With ``--unbounded ROWS`` it re-runs the backup's unbounded contacts among runs 
 start and stay certified with turn-rate bounds (``--bounds``, ``--first`` of them).
 
     python tools/safety_control.py --unbounded ROWS --first 20 --bounds 1000 100 10
+    python tools/safety_control.py --unbounded ROWS --first 20 --bounds 1000 --dt 1e-3 1e-4
 """
 
 from __future__ import annotations
@@ -122,11 +123,14 @@ def _median(values: list[float]) -> str:
     return f"{statistics.median(got):.3f}" if got else "n/a"
 
 
-def unbounded(rows_file: Path, bounds: list[float], first: int) -> None:
+def unbounded(rows_file: Path, bounds: list[float], first: int,
+              dts: list[float | None]) -> None:
     """The backup with its view and no bound: its first ``first`` runs that start and
     stay certified yet touch, run again with each turn-rate bound in ``bounds`` (law and
-    filter alike, the backup's W = 10 rad/s unchanged): whether the contact goes with
-    the unbounded command's size (one Euler step of w dt turns the heading by w dt)."""
+    filter alike, the backup's W = 10 rad/s unchanged) at each time step in ``dts``
+    (None: the sample's own): whether the contact goes with the turn one Euler step
+    can make, w dt (the same bound at a smaller dt is the control: it keeps every
+    command the bound allows and makes the step's turn smaller)."""
     sweep = sr.load_sweep(sr.BASIN)
     rows = sr.read_rows(rows_file)
     touched = [r["name"] for r in rows if r["config"] == "view" and r["bound"] is None
@@ -134,16 +138,22 @@ def unbounded(rows_file: Path, bounds: list[float], first: int) -> None:
                and r.get("certified_start") and r.get("certified_entries")][:first]
     print(f"{len(touched)} runs of the backup with its view, no bound, that start and stay"
           f" certified and touch (samples {', '.join(n.split('/')[1] for n in touched)})")
-    for bound in bounds:
-        got: Counter[str] = Counter()
-        for name in touched:
-            job = sr.sample_job(sweep, int(name.split("/")[1]))
-            row = sr._run({"name": name, "config": "view", "bound": bound,
-                           "scenario": sr._variant(job["scenario"], "view", bound),
-                           "classify": job["classify"], "stop_on_contact": True})
-            got[row["outcome"]] += 1
-        print(f"  bound {bound:g} rad/s ({bound * 1e-3:g} rad per 1 ms step at most):"
-              f" {dict(got)}", flush=True)
+    for dt in dts:
+        for bound in bounds:
+            got: Counter[str] = Counter()
+            step = dt
+            for name in touched:
+                job = sr.sample_job(sweep, int(name.split("/")[1]))
+                data = sr._variant(job["scenario"], "view", bound)
+                if dt is not None:
+                    data["dt"] = dt
+                step = float(data.get("dt", 1e-3))
+                row = sr._run({"name": name, "config": "view", "bound": bound,
+                               "scenario": data, "classify": job["classify"],
+                               "stop_on_contact": True})
+                got[row["outcome"]] += 1
+            print(f"  bound {bound:g} rad/s, dt {step:g} s ({bound * (step or 0):g} rad per"
+                  f" step at most): {dict(got)}", flush=True)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -156,9 +166,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--unbounded", type=Path, default=None, metavar="ROWS")
     p.add_argument("--bounds", type=float, nargs="+", default=[1000.0, 100.0, 10.0])
     p.add_argument("--first", type=int, default=20)
+    p.add_argument("--dt", type=float, nargs="+", default=[None], dest="dts",
+                   help="time steps for --unbounded (default: the sample's own)")
     args = p.parse_args(argv)
     if args.unbounded is not None:
-        unbounded(args.unbounded, args.bounds, args.first)
+        unbounded(args.unbounded, args.bounds, args.first, args.dts)
         return 0
     if args.unconverged is not None:
         unconverged(args.unconverged, args.every, args.horizon)
