@@ -588,6 +588,12 @@ MUTANTS: tuple[Mutant, ...] = (
            "    sys.setrecursionlimit(max(old, depth + frames))\n",
            ("tests/scenario/test_fuzz.py::test_nesting_is_refused_whatever_the_recursion_limit",),
            "the reader's nesting bound is the interpreter's recursion limit, which callers raise"),
+    Mutant("idle_filter_sets_the_boundary_aside", "circnav_phys/analysis/boundary.py",
+           '            and (safety or {}).get("active_steps", 1) != 0):\n',
+           '            and (safety or {}).get("active_steps", 1) is not None):\n',
+           ("tests/analysis/test_evidence_table.py",),
+           "a filter that changed no command still sets the Euler boundary aside (the literal"
+           " law's slow escapes called converging with an idle filter)"),
     Mutant("yaml_depth_left_to_the_reader", "circnav_phys/validation.py",
            "    if _depth(data) > MAX_DEPTH:\n",
            "    if _depth(data) > 2 * MAX_DEPTH:\n",

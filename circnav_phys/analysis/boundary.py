@@ -12,7 +12,7 @@ docs/convergence.md has the table.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from ..scenario.actuation import actuation_of
 from ..scenario.target import is_moving
@@ -31,18 +31,23 @@ _MODELLED_LAWS = ("paper", "constant_turn")
 
 
 def boundary_not_used(s: Scenario, outside: Sequence[str] = (),
-                      objectives: Mapping[int, AgentObjective] | None = None) -> list[str]:
+                      objectives: Mapping[int, AgentObjective] | None = None,
+                      safety: Mapping[str, Any] | None = None) -> list[str]:
     """Why the Euler step's fixed points do not describe the simulated step, so that its
     boundary is not used (issue 21; a sensing delay has its own model instead).
     ``outside``: what changed the run from outside its scenario (turn rates commanded by
     ``World.step(commands=...)``), already in words. ``objectives``: each agent's
     (``RunResult.objectives``); a leader under another law whose objective states its
-    turn rate is modelled as turning steadily at it (:func:`_states_its_rate`)."""
+    turn rate is modelled as turning steadily at it (:func:`_states_its_rate`).
+    ``safety``: the run's filter record (``RunResult.safety``); a filter that changed no
+    command in the whole run (``active_steps`` 0) left the law's own run, bit for bit,
+    and its boundary applies (without a record a filter is taken to have changed some)."""
     why = list(outside)
     if s.sensor.communication_delay and not s.sensor.delay:
         why.append("sensor.communication_delay (the out-neighbour's turn rate is late, so"
                    " V' = -kappa Q does not hold)")
-    if any(s.safety_for(a).filter != "none" for a in s.all_agents):
+    if (any(s.safety_for(a).filter != "none" for a in s.all_agents)
+            and (safety or {}).get("active_steps", 1) != 0):
         why.append("a safety filter changes the law's commands")
     if is_moving(s.target):
         why.append("a moving target (the formation does not rotate rigidly)")

@@ -394,7 +394,7 @@ def _pair_evidence(c: _Context, k: int, agent: Agent, j: int) -> tuple[dict[str,
     boundary = settles = math.nan
     escape: list[str] = []
     delayed = None
-    not_used = boundary_not_used(s, c.outside, r.objectives)
+    not_used = boundary_not_used(s, c.outside, r.objectives, r.safety)
     if not math.isfinite(radius_j):
         model = "not computed: the out-neighbour has no desired radius"
     elif s.sensor.delay > 0:

@@ -75,6 +75,8 @@ CONFIGS: dict[str, tuple[dict[str, Any], str]] = {
         {"sensor": {"communication_delay": 0.001}}, "not used: sensor.communication_delay"),
     "a safety filter on any agent": ({"safety": {"filter": "cbf"}},
                                      "not used: a safety filter"),
+    "a safety filter that changed no command in the run": (
+        {"safety": {"filter": "backup", "turn_rate": 10.0}}, "exact"),
     "a moving target": ({"target": {"motion": "linear", "start": [0.0, 0.0], "speed": 0.5,
                                     "heading": 0.3}}, "not used: a moving target"),
     "any agent under another law": ({"leader": {"law": "orbit_h21c"}},
@@ -97,7 +99,8 @@ CONFIGS: dict[str, tuple[dict[str, Any], str]] = {
 
 #: Rows whose model is the Euler step's boundary as it is (the paper's setting, and a
 #: leader whose law states the turn rate the followers track).
-EXACT = ("the paper's setting", "a leader under another law whose objective states its turn rate")
+EXACT = ("the paper's setting", "a leader under another law whose objective states its turn rate",
+         "a safety filter that changed no command in the run")
 
 
 def orbit(me: Any, seen: Any, params: Any) -> float:
@@ -210,6 +213,37 @@ def test_the_docs_table_has_a_row_per_configuration_as_the_code_words_it():
         _, prefix = CONFIGS[name]
         words = quoted[0].split("...")[0].rstrip()  # "..." stands for the details
         assert words and (prefix.startswith(words) or words.startswith(prefix)), (name, words)
+
+
+def test_a_filter_that_changed_no_command_is_judged_as_the_law_it_left_alone():
+    """A filter that never changed a command (``safety.active_steps`` 0) leaves the law's
+    own run bit for bit, so the Euler step's boundary applies. Before, any filter set the
+    boundary aside, and the same trajectory was converging with the filter and a slow
+    escape without it: 37 of the 112 basin starts the backup filter "added" to the
+    literal law's converging runs (docs/safety.md), sample 17 among them. The control: a
+    filter that does change commands still sets the boundary aside."""
+    idle = {"safety": {"filter": "backup", "turn_rate": 10.0}}
+    follower, c = _follower(_with(idle, _below_boundary({})))
+    paper, _ = _follower(_below_boundary({}))
+    assert follower["boundary_model"] == "exact", follower["boundary_model"]
+    assert follower["verdict"] == paper["verdict"] == "slow_escape", c["text"]
+    assert follower["margin"] == paper["margin"] and follower["boundary"] == paper["boundary"]
+    acting, _ = _follower(_with({"safety": {"filter": "cbf"}}, _below_boundary({})))
+    assert acting["boundary_model"].startswith("not used: a safety filter")
+
+    from circnav_phys.sweep import load_sweep
+    from circnav_phys.sweep.sample import sample_scenario
+
+    data = sample_scenario(load_sweep(ROOT / "scenarios" / "sweeps" / "case1_basin.yaml"), 17)
+    data["max_turn_rate"] = {"leader": 10.0, "follower": 10.0}
+    runs = {}
+    for name, safety in [("literal", {"filter": "none"}),
+                         ("backup", {"filter": "backup", "share": "half", "turn_rate": 10.0,
+                                     "range": "auto"})]:
+        s = scenario_from_mapping({**data, "safety": safety})
+        r = simulate(s)
+        runs[name] = (r.safety.get("active_steps", 0), judge(r, s, CASE1).verdict)
+    assert runs == {"literal": (0, "slow_escape"), "backup": (0, "slow_escape")}
 
 
 # ----------------------------------------------- leaders whose law states its turn rate
