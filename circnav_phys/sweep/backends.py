@@ -16,6 +16,7 @@ SIGKILLed.
 from __future__ import annotations
 
 import itertools
+import multiprocessing
 import os
 import signal
 import threading
@@ -26,7 +27,7 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from ..validation import Issue
-from .outcome import run_batch, run_sample
+from .outcome import rehearse, run_batch, run_sample
 from .spec import SweepError
 
 __all__ = ["POLL", "SweepFailure", "batches", "run_dask", "run_local", "scheduler_problem"]
@@ -105,20 +106,43 @@ def _end_pool(pool: ProcessPoolExecutor, pending: Iterable[Future[list[Row]]]) -
     pool.shutdown(wait=True, cancel_futures=True)
 
 
+def _rehearsed(jobs: list[Row], stop: StopFn) -> bool:
+    """outcome.rehearse(jobs) (the workers' start-up, once, here: every worker forked
+    after it inherits it), in a thread so that a stop request is still seen every
+    :data:`POLL` seconds (on a cold cache it compiles the kernels: minutes). False if a
+    stop came first: the thread is abandoned and no worker may be forked."""
+    thread = threading.Thread(target=rehearse, args=(jobs,), daemon=True,
+                              name="circnav-rehearsal")
+    thread.start()
+    while thread.is_alive():
+        thread.join(POLL)
+        if stop():
+            return False
+    return True
+
+
 def run_local(jobs: Iterable[Row], workers: int, on_row: OnRow, stop: StopFn,
               batch: int = 1) -> None:
     """Run ``jobs`` on ``workers`` processes, in batches of ``batch`` samples stepped
     together (1: each alone), at most ``2 * workers`` batches queued at once.
 
+    Where the workers are forked (the start method ``fork``: Linux's default before
+    Python 3.14), this process first rehearses the first batch (outcome.rehearse: the
+    modules and compiled kernels a worker's first batch would load), so that each worker
+    inherits them instead of loading them itself.
+
     Returns when every job has a row or ``stop()`` is true; raises :class:`SweepFailure`
     if a worker dies (unless a stop request explains it).
     """
+    it = batches(jobs, batch)
+    first = list(itertools.islice(it, 2 * workers))
+    if first and multiprocessing.get_start_method() == "fork" and not _rehearsed(first[0], stop):
+        return  # asked to stop during the rehearsal: nothing ran
     pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_init)
     pending: set[Future[list[Row]]] = set()
-    it = batches(jobs, batch)
     finished = False
     try:
-        for chunk in itertools.islice(it, 2 * workers):
+        for chunk in first:
             pending.add(pool.submit(_run_jobs, chunk))
         while pending and not stop():
             done, pending = wait(pending, timeout=POLL, return_when=FIRST_COMPLETED)

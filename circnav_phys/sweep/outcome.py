@@ -39,7 +39,7 @@ if TYPE_CHECKING:
     from ..sim.records import RunResult
 
 __all__ = ["EXTRA_COLUMNS", "classify", "convergence_columns", "effort_columns",
-           "final_errors", "run_batch", "run_sample"]
+           "final_errors", "rehearse", "run_batch", "run_sample"]
 
 #: Columns issue 25's comparison reads (:func:`effort_columns`), None where not measured.
 EXTRA_COLUMNS = ("time_to_converge", "effort_mean_abs_u", "effort_mean_u2", "filter_steps",
@@ -260,3 +260,34 @@ def run_batch(jobs: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     for row in rows:
         row["wall_time"] = share
     return rows
+
+
+#: Steps each sample of a rehearsal (:func:`rehearse`) runs: every stage of a step is
+#: called, the run's start and end included.
+REHEARSAL_STEPS = 3
+
+
+def rehearse(jobs: Sequence[Mapping[str, Any]]) -> None:
+    """Do once, in this process, what a worker's first batch pays before its samples'
+    own work (issue 23: 0.6-0.8 s of CPU per worker, docs/performance.md, *Sweep
+    overhead outside the step*): import the modules a sample's check, run and summary
+    import, and load their compiled kernels, the batch's included (compiling what the
+    on-disk cache lacks), by running the first two of ``jobs`` for
+    :data:`REHEARSAL_STEPS` steps each (as a batch if two; the rows are discarded);
+    and import ``scipy.optimize``, which the judgement of a run long enough to be judged
+    imports (the Euler step's boundary). Local workers forked after it inherit all of
+    it. Never raises: a sample's own problem is said in its row when it really runs."""
+    short: list[dict[str, Any]] = []
+    for job in jobs[:2]:
+        try:
+            dt = scenario_from_mapping(job["scenario"], source="rehearsal").dt
+        except ScenarioError:
+            continue
+        short.append({**job, "scenario": {**job["scenario"],
+                                          "duration": REHEARSAL_STEPS * dt}})
+    try:
+        import scipy.optimize  # noqa: F401 - imported here so that no worker imports it
+    except ImportError:  # pragma: no cover - scipy is a dependency
+        pass
+    if short:
+        _ = run_batch(short) if len(short) > 1 else [run_sample(short[0])]
