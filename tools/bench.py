@@ -18,7 +18,11 @@ ratios. The figures and the command go in docs/performance.md.
    each alone (``batch=1``), with the CPU time of every process of the sweep per run
    over the CPU time of one run of the same sample alone (``simulate`` and its
    summary in a warm process: the run's own work, without ``circnav run``'s start-up
-   and figures, which would flatter the sweep).
+   and figures, which would flatter the sweep). Each sweep runs in a fresh process
+   (nothing an earlier one loaded is inherited); the kernels are loaded, or compiled
+   where the cache lacks them, in another fresh process first, and that is printed, so
+   that no timed sweep compiles; the batched sweep is timed in rounds interleaved with
+   the same sweep without the parent's rehearsal (branch h27a).
 4. Memory: the peak RSS of the 5,000-agent, 10 s run recording every 100 steps, in a
    fresh process started for it, read as the process's own high-water mark
    (``VmHWM``), not ``ru_maxrss``: Linux carries a parent's peak into a child across
@@ -31,6 +35,7 @@ ratios. The figures and the command go in docs/performance.md.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import subprocess
@@ -163,20 +168,92 @@ def _sweep_file(tmp: str, samples: int) -> Path:
     return spec
 
 
-def bench_sweep(workers: int, samples: int, batch: int | None = 1) -> tuple[float, float]:
-    """Runs per minute (wall time) of Case 1's admissible variant (10 s, ray-cast), and
-    the CPU seconds per run of every process of the sweep (this one and its workers,
-    ``RUSAGE_CHILDREN`` once the pool has ended). ``batch`` as ``circnav sweep
-    --batch`` (None: its default)."""
-    from circnav_phys.sweep import load_sweep, run_sweep
+_SWEEP_CHILD = """
+import json, resource, sys, tempfile, time
+from pathlib import Path
+sys.path.insert(0, sys.argv[1])
+imports = time.process_time()
+import circnav_phys.sim.world  # what this bench's own process imports (as before h27a)
+from circnav_phys.sweep import backends, load_sweep, run_sweep
+try:  # what writing the table imports (pyarrow imports pandas): an earlier sweep's
+    import pandas, pyarrow.parquet
+except ImportError:
+    pass
+imports = time.process_time() - imports
+ask = json.loads(sys.argv[2])
+if not ask["rehearse"]:  # the workers load what they need themselves (before h27a)
+    backends._rehearsed = lambda jobs, stop: True
+def cpu():
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+with tempfile.TemporaryDirectory() as tmp:
+    before, t0 = cpu(), time.perf_counter()
+    run_sweep(load_sweep(ask["spec"]), Path(tmp) / "out", workers=ask["workers"],
+              figures=False, batch=ask["batch"])
+    print(json.dumps({"wall": time.perf_counter() - t0, "cpu": cpu() - before,
+                      "imports": imports}))
+"""
 
+
+def bench_sweep(workers: int, samples: int, batch: int | None = 1,
+                rehearse: bool = True) -> tuple[float, float]:
+    """Runs per minute (wall time) of Case 1's admissible variant (10 s, ray-cast), and
+    the CPU seconds per run of every process of the sweep (its parent and its workers,
+    ``RUSAGE_CHILDREN`` once the pool has ended), from loading the sweep file to the
+    outputs written. Each sweep runs in a fresh process, as ``circnav sweep`` does, so
+    that no kernel an earlier sweep loaded is inherited; the imports this bench's own
+    process had made before it timed a sweep (the package, the world, and pyarrow and
+    pandas, which the first sweep's table imports) are made before the clock, as they
+    were when the sweeps ran in this process (:data:`IMPORTS` keeps their CPU seconds).
+    ``batch`` as ``circnav sweep --batch`` (None: its default); ``rehearse=False`` skips
+    the parent's rehearsal (sweep.backends: the workers then load their modules and
+    kernels themselves, as before branch h27a)."""
     with tempfile.TemporaryDirectory() as tmp:
-        sweep = load_sweep(_sweep_file(tmp, samples))
-        before = _cpu_all()
-        t0 = time.perf_counter()
-        run_sweep(sweep, Path(tmp) / "out", workers=workers, figures=False, batch=batch)
-        wall = time.perf_counter() - t0
-        return samples / wall * 60.0, (_cpu_all() - before) / samples
+        ask = {"spec": str(_sweep_file(tmp, samples)), "workers": workers, "batch": batch,
+               "rehearse": rehearse}
+        out = subprocess.run([sys.executable, "-c", _SWEEP_CHILD, str(ROOT), json.dumps(ask)],
+                             capture_output=True, text=True, check=True).stdout
+        got = json.loads(out.splitlines()[-1])
+        IMPORTS.append(got["imports"])
+        return samples / got["wall"] * 60.0, got["cpu"] / samples
+
+
+#: CPU seconds of each timed sweep's process's imports before its clock (bench_sweep).
+IMPORTS: list[float] = []
+
+
+def kernels_ready() -> tuple[float, int]:
+    """CPU seconds a fresh process takes to load (or compile, where the on-disk cache
+    lacks them) the kernels of the bench sweep's runs, alone and batched, and how many
+    signatures it compiled: run before the timed sweeps, so that none of them compiles
+    (a user's first sweep after install pays this once; it is printed)."""
+    code = textwrap.dedent(f"""
+        import json, sys, tempfile, time
+        sys.path.insert(0, {str(ROOT)!r})
+        sys.path.insert(0, {str(ROOT / "tools")!r})
+        import bench
+        from circnav_phys.sim import warmup
+        from circnav_phys.sim._kernels import batch as kbatch
+        from circnav_phys.sim._kernels import chipmunk as kchipmunk
+        from circnav_phys.sweep import load_sweep
+        from circnav_phys.sweep.outcome import run_batch, run_sample
+        from circnav_phys.sweep.sample import sample_job
+        with tempfile.TemporaryDirectory() as tmp:
+            jobs = [sample_job(load_sweep(bench._sweep_file(tmp, 2)), i) for i in (0, 1)]
+        short = [{{**j, "scenario": {{**j["scenario"], "duration": 0.02}}}} for j in jobs]
+        t0 = time.process_time()
+        run_sample(short[0])
+        run_batch(short)
+        misses = sum(sum(k.stats.cache_misses.values()) for m in (kbatch, kchipmunk)
+                     for k in vars(m).values() if hasattr(k, "stats"))
+        print(json.dumps({{"cpu": time.process_time() - t0,
+                          "compiled": warmup._counts()[0] + misses}}))
+    """)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    got = json.loads(out.splitlines()[-1])
+    return got["cpu"], got["compiled"]
 
 
 def _cpu_all() -> float:
@@ -338,6 +415,11 @@ def main() -> None:
         from circnav_phys.sweep.exec import batch_size
 
         samples = 16 if q else 48
+        ready, compiled = kernels_ready()
+        print(f"\nkernels of the sweep's runs, alone and batched: {ready:.1f} s of CPU in a"
+              " fresh process, before any timed sweep, "
+              + (f"COMPILING {compiled} signature(s) the cache lacked (a user's first sweep"
+                 " after install pays this once)" if compiled else "loaded from the cache"))
         one, _ = bench_sweep(1, samples)
         two, cpu_two = bench_sweep(2, samples)
         speedup = two / one
@@ -348,13 +430,27 @@ def main() -> None:
         rows.append(("sweep, 2-worker speed-up", f">= x{TARGET_SPEEDUP}", f"x{speedup:.2f}",
                      _verdict(speedup >= TARGET_SPEEDUP)))
         size = batch_size(None, samples, 2, 4)
-        batched, cpu_batched = bench_sweep(2, samples, None)
+        # rounds interleaving the sweep as it runs (the parent rehearses the first batch
+        # before forking the workers, branch h27a) and without the rehearsal (each
+        # worker loads its modules and kernels itself); the best of each
+        runs = {True: 0.0, False: 0.0}
+        cpus = {True: math.inf, False: math.inf}
+        for _ in range(1 if q else 2):
+            for rehearse in (True, False):
+                r, c = bench_sweep(2, samples, None, rehearse)
+                runs[rehearse], cpus[rehearse] = max(runs[rehearse], r), min(cpus[rehearse], c)
+        batched, cpu_batched = runs[True], cpus[True]
         alone = single_run_cpu(1 if q else 3)
         ratio = cpu_batched / alone
         print(f"sweep batched ({size} samples per batch, the default), 2 workers:"
               f" {batched:.0f} runs/min ({batched / two:.2f}x each alone); CPU per run"
               f" {cpu_batched:.3f} s batched, {cpu_two:.3f} s each alone; one sample run"
               f" alone {alone:.3f} s (warm process, run_sample)")
+        print(f"  each sweep in a fresh process; its imports before the clock (the package,"
+              f" pyarrow, pandas) took {min(IMPORTS):.2f}-{max(IMPORTS):.2f} s of CPU, not counted")
+        print(f"  without the parent's rehearsal (each worker loading its own kernels):"
+              f" {runs[False]:.0f} runs/min, {cpus[False]:.3f} s CPU per run"
+              f" ({cpus[False] / alone:.2f} of alone)")
         per_run = batch_cpu(1 if q else 3)
         print("CPU per run in one process, interleaved: " + ", ".join(
             f"{k if k == 'alone' else 'batch of ' + k} {v:.3f} s" for k, v in per_run.items()))
