@@ -736,6 +736,25 @@ MUTANTS: tuple[Mutant, ...] = (
            ("tests/sim/test_warmup.py::"
             "test_a_large_test_run_compiles_the_missing_kernels_first_and_a_small_one_does_not",),
            "a session of exactly WARM_UP_FROM tests does not compile first"),
+    # branch h27a: the parent's rehearsal of a sweep's first batch (issue 23)
+    Mutant("sweep_rehearsal_skipped", "circnav_phys/sweep/backends.py",
+           '    if first and multiprocessing.get_start_method() == "fork" and not _rehearsed(',
+           '    if False and multiprocessing.get_start_method() == "fork" and not _rehearsed(',
+           ("tests/sweep/test_sweep_rehearsal.py::"
+            "test_a_rehearsed_sweep_on_two_workers_writes_the_rows_of_each_sample_alone",),
+           "the workers are forked without the rehearsal: each loads its kernels itself"),
+    Mutant("sweep_rehearsal_without_the_judges_import", "circnav_phys/sweep/outcome.py",
+           "        import scipy.optimize  # noqa: F401",
+           "        import scipy  # noqa: F401",
+           ("tests/sweep/test_sweep_rehearsal.py::"
+            "test_after_the_rehearsal_a_batch_imports_and_loads_nothing_more",),
+           "each worker still imports scipy.optimize in its first judged run"),
+    Mutant("sweep_stop_unseen_in_rehearsal", "circnav_phys/sweep/backends.py",
+           "        if stop():\n            return False\n    return True\n",
+           "    return True\n",
+           ("tests/sweep/test_sweep_rehearsal.py::"
+            "test_a_stop_during_the_rehearsal_ends_the_sweep_without_forking",),
+           "a stop during the rehearsal (a compile on a cold cache) waits for it to end"),
 )
 
 
