@@ -281,7 +281,7 @@ def rehearse(jobs: Sequence[Mapping[str, Any]]) -> None:
     for job in jobs[:2]:
         try:
             dt = scenario_from_mapping(job["scenario"], source="rehearsal").dt
-        except ScenarioError:
+        except Exception:  # noqa: BLE001 - invalid: its row says why when it runs
             continue
         short.append({**job, "scenario": {**job["scenario"],
                                           "duration": REHEARSAL_STEPS * dt}})
