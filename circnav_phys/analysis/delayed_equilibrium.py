@@ -16,8 +16,10 @@ with ``p(e1)`` the step's position fixed point (:func:`step_equilibrium.step_p`)
 d = 0 this is step_equilibrium's function, whose formation is a double root (split by
 the step into ``settles`` and ``boundary``); a delay adds a term of order omega d, so the
 roots move by about sqrt(omega d): the stable one meets another root and both vanish.
-For Case 1's admissible pairs at dt = 1 ms that happens at d = 0.51, 0.79 and 1.06 ms
-(docs/convergence.md); from then on a pair has no collision-free place to rest.
+For Case 1's admissible pairs that happens at d = 0.51, 0.79 and 1.06 ms with the shift
+omega d taken as continuous at dt = 1 ms (docs/convergence.md; a simulated delay is a
+whole number of steps: at dt = 1 ms, one step leaves only the pair 4->3 a point, two
+steps none); from then on a pair has no collision-free place to rest.
 
 Stability is decided by the map itself, not by V (with a delay V can rise): the step
 ``X_{k+1} = F(X_k, X_{k-n})`` of ``X = (x, y, e1)`` is linearised at each root by central
