@@ -736,6 +736,23 @@ MUTANTS: tuple[Mutant, ...] = (
            ("tests/sim/test_warmup.py::"
             "test_a_large_test_run_compiles_the_missing_kernels_first_and_a_small_one_does_not",),
            "a session of exactly WARM_UP_FROM tests does not compile first"),
+    # ---- branch h27b (issue 23 item 2): the large-N step's candidate search and sensing
+    Mutant("candidates_within_takes_the_band", "circnav_phys/sim/_kernels/candidates.py",
+           "        if d2 < r2 * (1.0 - 1e-9):\n            return True\n",
+           "        if d2 <= r2 * (1.0 + 1e-9):\n            return True\n",
+           ("tests/sim/test_candidate_search.py",),
+           "the squared-distance test lists a point up to 1e-9 beyond the reach that hypot"
+           " rules out"),
+    Mutant("relevant_cheap_rejection_too_wide", "circnav_phys/sim/_kernels/sensing.py",
+           "                if cross * cross > k2 * far:\n",
+           "                if cross * cross > 0.25 * k2 * far:\n",
+           ("tests/sim/test_candidate_search.py",),
+           "the relevant set's cheap test rules out disks the exact rule keeps"),
+    Mutant("lazy_sensing_skips_the_fixed_neighbour", "circnav_phys/sim/_kernels/sensing.py",
+           "                if m < 0 or tried[m] or not key[m] > 0.0:\n",
+           "                if True:\n",
+           ("tests/results/test_corpus.py",),
+           "a static graph's fixed neighbour is not sensed unless it has the largest angle"),
 )
 
 

@@ -38,7 +38,7 @@ def candidates(pos: np.ndarray, present: np.ndarray, obs: np.ndarray, reach: np.
             for j in live:
                 if j == i:
                     continue
-                if math.hypot(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1]) <= reach[b]:
+                if within(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], reach[b]):
                     if total >= cap:
                         return -1
                     cols[total] = j
@@ -64,8 +64,8 @@ def candidates(pos: np.ndarray, present: np.ndarray, obs: np.ndarray, reach: np.
                 c = gx * ny + gy
                 for q in range(cell_start[c], cell_start[c + 1]):
                     j = cell_items[q]
-                    if j != i and math.hypot(pos[j, 0] - pos[i, 0],
-                                             pos[j, 1] - pos[i, 1]) <= reach[b]:
+                    if j != i and within(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1],
+                                         reach[b]):
                         found[n_found] = j
                         n_found += 1
         cells.insertion_sort(found, n_found)
@@ -79,6 +79,24 @@ def candidates(pos: np.ndarray, present: np.ndarray, obs: np.ndarray, reach: np.
             return -1
         start[b + 1] = total
     return total
+
+
+@jit
+def within(dx: float, dy: float, reach: float) -> bool:
+    """``math.hypot(dx, dy) <= reach``, decided from ``dx^2 + dy^2`` unless that is
+    within 1e-9 (relative) of ``reach^2``. Outside that band the answer is the same:
+    the sum of squares and the square are each within 3 * 2**-53 of their exact values
+    and hypot within one ulp of the exact distance, so the two sides cannot swap. (A
+    reach that is not positive and normal squared, or not a number, is decided by
+    hypot.)"""
+    if reach > 1e-145:
+        d2 = dx * dx + dy * dy
+        r2 = reach * reach
+        if d2 < r2 * (1.0 - 1e-9):
+            return True
+        if d2 > r2 * (1.0 + 1e-9):
+            return False
+    return math.hypot(dx, dy) <= reach
 
 
 @jit

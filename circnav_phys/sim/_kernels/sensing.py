@@ -51,7 +51,7 @@ import math
 
 import numpy as np
 
-from . import jit, rays
+from . import inline, jit, rays
 from .laws import wrap
 from .obstacles import ray_hit
 
@@ -65,7 +65,7 @@ F_OCCLUDED, F_CLIPPED, F_RAYS = 0, 1, 2
 # ------------------------------------------------------------------ ideal sensor
 
 
-@jit
+@inline
 def near_obstacles(ox: float, oy: float, cx: float, cy: float, reach: float,
                    ob_box: np.ndarray, ob_rel: np.ndarray) -> int:
     """The obstacles (indices into ``ob_rel``; returns how many) whose bounding circle
@@ -145,7 +145,7 @@ def _line_blocked(ox: float, oy: float, cx: float, cy: float, r: float, geo: tup
 # ------------------------------------------------------------------ ray-cast sensor
 
 
-@jit
+@inline
 def _emit(m: int, col: int, out: np.ndarray, radius: float, n_s: int, s_col: np.ndarray,
           s_vals: np.ndarray, s_flags: np.ndarray) -> int:
     alpha = min(max(out[1] - out[0], ALPHA_MIN), math.pi)
@@ -320,22 +320,27 @@ def _sense_contenders(pos: np.ndarray, obs: np.ndarray, ranges: np.ndarray,
                 k -= 1
             by_key[k + 1] = v
         best = -1.0
-        for rank in range(n_c):
-            m = by_key[rank]
-            if key[m] <= 0.0:
-                break  # sorted: none of the rest is visible
-            if best > 0.0 and 2.0 * math.asin(min(math.sqrt(key[m]), 1.0)) < best - window:
-                break  # none of the rest can beat the best: its bound is smaller
-            tried[m] = True
+        rank = 0
+        while rank <= n_c:  # one call site of _try (it is compiled into this loop)
+            if rank < n_c:
+                m = by_key[rank]
+                rank += 1
+                if key[m] <= 0.0 or (best > 0.0 and 2.0 * math.asin(
+                        min(math.sqrt(key[m]), 1.0)) < best - window):
+                    # sorted: none of the rest is visible, or none can beat the best
+                    # (its bound is smaller)
+                    rank = n_c
+                    continue
+                tried[m] = True
+            else:
+                rank += 1
+                m = _index_of(cols, first_q, n_c, wanted[b])  # the fixed neighbour, always
+                if m < 0 or tried[m] or not key[m] > 0.0:
+                    break
             alpha = _try(m, n_c, rx, ry, d2, dist, phi, beta, known, ok, key, radius,
                          max_range, gap, rel, u, fracs, offsets, own_root, sees, edges, out,
                          outs, listed, pos[i, 0], pos[i, 1], geo, ob_rel)
             best = max(best, alpha)
-        m = _index_of(cols, first_q, n_c, wanted[b])  # the fixed neighbour, always
-        if m >= 0 and not tried[m] and key[m] > 0.0:
-            _try(m, n_c, rx, ry, d2, dist, phi, beta, known, ok, key, radius, max_range, gap,
-                 rel, u, fracs, offsets, own_root, sees, edges, out, outs, listed,
-                 pos[i, 0], pos[i, 1], geo, ob_rel)
         for m in range(n_c):  # in candidate order, as the full list
             if listed[m]:
                 n_s = _emit(m, cols[first_q + m], outs[m], radius, n_s, s_col, s_vals,
@@ -344,7 +349,7 @@ def _sense_contenders(pos: np.ndarray, obs: np.ndarray, ranges: np.ndarray,
     return n_s
 
 
-@jit
+@inline
 def _try(m: int, n_c: int, rx: np.ndarray, ry: np.ndarray, d2: np.ndarray, dist: np.ndarray,
          phi: np.ndarray, beta: np.ndarray, known: np.ndarray, ok: np.ndarray,
          key: np.ndarray, radius: float, max_range: float, gap: float, rel: np.ndarray,
@@ -379,7 +384,7 @@ def _index_of(cols: np.ndarray, first: int, n: int, col: int) -> int:
     return -1
 
 
-@jit
+@inline
 def _geometry(m: int, rx: np.ndarray, ry: np.ndarray, dist: np.ndarray, phi: np.ndarray,
               beta: np.ndarray, known: np.ndarray, ok: np.ndarray, radius: float,
               max_range: float) -> None:
@@ -393,7 +398,7 @@ def _geometry(m: int, rx: np.ndarray, ry: np.ndarray, dist: np.ndarray, phi: np.
     beta[m] = math.asin(min(radius / dist[m], 1.0)) if ok[m] else 0.0
 
 
-@jit
+@inline
 def _relevant(m: int, n_c: int, rx: np.ndarray, ry: np.ndarray, d2: np.ndarray,
               dist: np.ndarray, phi: np.ndarray, beta: np.ndarray, known: np.ndarray,
               ok: np.ndarray, key: np.ndarray, radius: float, max_range: float, gap: float,
@@ -402,12 +407,28 @@ def _relevant(m: int, n_c: int, rx: np.ndarray, ry: np.ndarray, d2: np.ndarray,
     sense_raycast's rule). A disk clearly out of reach is ruled out from the angle between
     the two directions alone: the rule's threshold beta_q + beta_m (1 + gap) is below
     (pi/2) R_s (1/d_q + (1 + gap)/d_m) =: T, so cos(sep) < 1 - T^2/2 <= cos T rules it out;
-    the others get their exact angles and the exact rule."""
+    the others get their exact angles and the exact rule. Before that test's root and
+    divisions, a cheaper one rules out most: with (a + b)^2 <= 2 a^2 + 2 b^2,
+    ``far`` = 2 (d_m^2 + (1 + gap)^2 d_q^2) >= (d_m + (1 + gap) d_q)^2, so directions
+    less than a right angle apart with cross^2 > (pi R_s / 2)^2 far have sin(sep) > T
+    (sep > T), and those a right angle or more apart are out if R_s^2 far < d_q^2 d_m^2
+    (T < pi/2); each with a relative margin of 1e-9 for rounding."""
     n_rel = 0
+    d2_m = dist[m] * dist[m]
+    c2 = (1.0 + gap) * (1.0 + gap)
+    k2 = (0.5 * math.pi * radius) ** 2
+    r2 = radius * radius
     for q in range(n_c):
         if key[q] <= 0.0 and not known[q]:
             continue  # not ok (inside the observer's disk, or out of range)
         if q != m and not known[q]:
+            far = 2.0 * (d2_m + c2 * d2[q]) * (1.0 + 1e-9)
+            if rx[q] * rx[m] + ry[q] * ry[m] > 0.0:
+                cross = rx[q] * ry[m] - ry[q] * rx[m]
+                if cross * cross > k2 * far:
+                    continue
+            elif r2 * far < d2[q] * d2_m:
+                continue
             d_q = math.sqrt(d2[q])
             bound = 0.5 * math.pi * radius * (1.0 / d_q + (1.0 + gap) / dist[m])
             if bound < 0.5 * math.pi:
