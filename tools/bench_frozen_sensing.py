@@ -8,7 +8,8 @@ Prints, for Case 1's admissible variant (ray-cast) at its state after 500 steps:
 sensing kernel's CPU per call from Python (20,000 calls, least of 3) and from a compiled
 loop (no call from Python), the rays of each sighting, and whole 10 s runs' CPU per step
 (5 runs); for tools/bench.py's N = 1,000 field after 3 steps: the kernel's CPU per call
-(compiled loop, least of 25) and the rays per sighting over 5 steps. Run the two trees
+(compiled loop, least of 25), the candidate search's part of it (the same way), and the
+rays per sighting over 5 steps. Run the two trees
 one after the other, alternating, on the same load: only ratios are fair.
 """
 
@@ -31,6 +32,19 @@ def _loop(kernel: Any) -> Any:
         n = 0
         for _ in range(r):
             n += kernel(st)
+        return n
+
+    return loop
+
+
+def _candidates_loop(phase: Any) -> Any:
+    import numba
+
+    @numba.njit
+    def loop(st: Any, r: int) -> int:
+        n = 0
+        for _ in range(r):
+            n += phase(st)[0]
         return n
 
     return loop
@@ -101,13 +115,23 @@ def main() -> None:
         big.step()
     loop(big._st, 1)
     big_us = _least(lambda: compiled(big._st, 20), 25)
+    cand_loop = _candidates_loop(kstep._candidates_phase)
+    cand_loop(big._st, 1)
+
+    def cand(r: int) -> float:
+        t0 = time.process_time()
+        cand_loop(big._st, r)
+        return (time.process_time() - t0) / r * 1e6
+
+    cand_us = _least(lambda: cand(20), 25)
     hist: collections.Counter[int] = collections.Counter()
     for _ in range(5):
         big.step()
         n = kernel(big._st)
         hist.update(int(x) for x in big._s_flags[:n, 2])
     print(f"N = 1,000 field, frozen after 3 steps: sensing kernel {big_us:.0f} us per call"
-          f" (compiled loop); rays per sighting over 5 steps {dict(sorted(hist.items()))}")
+          f" (compiled loop), of which the candidate search {cand_us:.0f} us; rays per"
+          f" sighting over 5 steps {dict(sorted(hist.items()))}")
     sys.stdout.flush()
     os._exit(0)  # skip numba's and pymunk's teardown
 
