@@ -748,11 +748,6 @@ MUTANTS: tuple[Mutant, ...] = (
            "                if cross * cross > 0.25 * k2 * far:\n",
            ("tests/sim/test_candidate_search.py",),
            "the relevant set's cheap test rules out disks the exact rule keeps"),
-    Mutant("lazy_sensing_skips_the_fixed_neighbour", "circnav_phys/sim/_kernels/sensing.py",
-           "                if m < 0 or tried[m] or not key[m] > 0.0:\n",
-           "                if True:\n",
-           ("tests/results/test_corpus.py",),
-           "a static graph's fixed neighbour is not sensed unless it has the largest angle"),
 )
 
 

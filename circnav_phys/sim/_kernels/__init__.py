@@ -32,7 +32,7 @@ from typing import Any, TypeVar
 from numba.core import caching, types
 from numba.core.registry import CPUDispatcher
 
-__all__ = ["cache_lock", "inline", "jit"]
+__all__ = ["cache_lock", "jit"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -161,16 +161,5 @@ def jit(fn: F) -> F:
     makes, with :class:`_Kernel` as the dispatcher.)"""
     kernel = _Kernel(fn, targetoptions={"nopython": True, "error_model": "numpy",
                                         "nogil": True})
-    kernel.enable_caching()
-    return kernel  # type: ignore[return-value]
-
-
-def inline(fn: F) -> F:
-    """:func:`jit`, and compiled into each kernel that calls it (numba's
-    ``inline="always"``) instead of called: for the small functions a hot loop calls, whose
-    calls with many arrays cost more than their work (the N = 1,000 field's sensing,
-    docs/performance.md). The operations are the same, in the same order."""
-    kernel = _Kernel(fn, targetoptions={"nopython": True, "error_model": "numpy",
-                                        "nogil": True, "inline": "always"})
     kernel.enable_caching()
     return kernel  # type: ignore[return-value]

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from . import inline, jit
+from . import jit
 from .obstacles import ray_hit
 
 #: An emulated ray decision closer than this (rad) to a transition is not trusted: the
@@ -21,7 +21,7 @@ from .obstacles import ray_hit
 MARGIN = 4e-13
 
 
-@inline
+@jit
 def _root(cos_t: float, sin_t: float, x: float, y: float, r2: float) -> float:
     """First root of the unit ray (cos_t, sin_t) against the disk centred at (x, y)
     relative to the origin (raycast._roots with the conjugated centre): nan on a miss or
@@ -85,7 +85,7 @@ def _bisect_real(inn0: float, step0: float, out_root0: float, fracs: np.ndarray,
     return (inn0 + total) + 0.5 * last_step, out_root
 
 
-@inline
+@jit
 def _visible_half_width(d: float, beta: float, radius: float, max_range: float) -> float:
     """Half-width (rad) of an isolated disk's visible interval about its bearing: the
     tangent half-angle, or where the range circle meets the disk; -1 if the range is
@@ -110,7 +110,7 @@ def _unwrapped(angle: float, about: float) -> float:
     return about + diff
 
 
-@inline
+@jit
 def _bisect_emulated(inn0: float, outer: float, transition: float, inward: float,
                      fracs: np.ndarray, avoid_1: float,
                      avoid_2: float) -> tuple[float, float, float, bool, bool]:
@@ -146,7 +146,7 @@ def _bisect_emulated(inn0: float, outer: float, transition: float, inward: float
     return (inn0 + total) + 0.5 * last_step, inn0 + total, blind, moved, True
 
 
-@inline
+@jit
 def sense_candidate(k: int, phi: np.ndarray, beta: np.ndarray, dist: np.ndarray,
                      rx: np.ndarray, ry: np.ndarray, rel: np.ndarray, n_rel: int,
                      u: np.ndarray, fracs: np.ndarray, radius: float, max_range: float,
@@ -372,7 +372,7 @@ def sense_certified(k: int, phi: np.ndarray, beta: np.ndarray, dist: np.ndarray,
     return True
 
 
-@inline
+@jit
 def sense_isolated(k: int, phi: np.ndarray, beta: np.ndarray, dist: np.ndarray,
                     rx: np.ndarray, ry: np.ndarray, radius: float, max_range: float,
                     offsets: np.ndarray, fracs: np.ndarray, out: np.ndarray) -> bool:

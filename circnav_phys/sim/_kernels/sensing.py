@@ -51,7 +51,7 @@ import math
 
 import numpy as np
 
-from . import inline, jit, rays
+from . import jit, rays
 from .laws import wrap
 from .obstacles import ray_hit
 
@@ -65,7 +65,7 @@ F_OCCLUDED, F_CLIPPED, F_RAYS = 0, 1, 2
 # ------------------------------------------------------------------ ideal sensor
 
 
-@inline
+@jit
 def near_obstacles(ox: float, oy: float, cx: float, cy: float, reach: float,
                    ob_box: np.ndarray, ob_rel: np.ndarray) -> int:
     """The obstacles (indices into ``ob_rel``; returns how many) whose bounding circle
@@ -145,7 +145,7 @@ def _line_blocked(ox: float, oy: float, cx: float, cy: float, r: float, geo: tup
 # ------------------------------------------------------------------ ray-cast sensor
 
 
-@inline
+@jit
 def _emit(m: int, col: int, out: np.ndarray, radius: float, n_s: int, s_col: np.ndarray,
           s_vals: np.ndarray, s_flags: np.ndarray) -> int:
     alpha = min(max(out[1] - out[0], ALPHA_MIN), math.pi)
@@ -320,27 +320,22 @@ def _sense_contenders(pos: np.ndarray, obs: np.ndarray, ranges: np.ndarray,
                 k -= 1
             by_key[k + 1] = v
         best = -1.0
-        rank = 0
-        while rank <= n_c:  # one call site of _try (it is compiled into this loop)
-            if rank < n_c:
-                m = by_key[rank]
-                rank += 1
-                if key[m] <= 0.0 or (best > 0.0 and 2.0 * math.asin(
-                        min(math.sqrt(key[m]), 1.0)) < best - window):
-                    # sorted: none of the rest is visible, or none can beat the best
-                    # (its bound is smaller)
-                    rank = n_c
-                    continue
-                tried[m] = True
-            else:
-                rank += 1
-                m = _index_of(cols, first_q, n_c, wanted[b])  # the fixed neighbour, always
-                if m < 0 or tried[m] or not key[m] > 0.0:
-                    break
+        for rank in range(n_c):
+            m = by_key[rank]
+            if key[m] <= 0.0:
+                break  # sorted: none of the rest is visible
+            if best > 0.0 and 2.0 * math.asin(min(math.sqrt(key[m]), 1.0)) < best - window:
+                break  # none of the rest can beat the best: its bound is smaller
+            tried[m] = True
             alpha = _try(m, n_c, rx, ry, d2, dist, phi, beta, known, ok, key, radius,
                          max_range, gap, rel, u, fracs, offsets, own_root, sees, edges, out,
                          outs, listed, pos[i, 0], pos[i, 1], geo, ob_rel)
             best = max(best, alpha)
+        m = _index_of(cols, first_q, n_c, wanted[b])  # the fixed neighbour, always
+        if m >= 0 and not tried[m] and key[m] > 0.0:
+            _try(m, n_c, rx, ry, d2, dist, phi, beta, known, ok, key, radius, max_range, gap,
+                 rel, u, fracs, offsets, own_root, sees, edges, out, outs, listed,
+                 pos[i, 0], pos[i, 1], geo, ob_rel)
         for m in range(n_c):  # in candidate order, as the full list
             if listed[m]:
                 n_s = _emit(m, cols[first_q + m], outs[m], radius, n_s, s_col, s_vals,
@@ -349,7 +344,7 @@ def _sense_contenders(pos: np.ndarray, obs: np.ndarray, ranges: np.ndarray,
     return n_s
 
 
-@inline
+@jit
 def _try(m: int, n_c: int, rx: np.ndarray, ry: np.ndarray, d2: np.ndarray, dist: np.ndarray,
          phi: np.ndarray, beta: np.ndarray, known: np.ndarray, ok: np.ndarray,
          key: np.ndarray, radius: float, max_range: float, gap: float, rel: np.ndarray,
@@ -384,7 +379,7 @@ def _index_of(cols: np.ndarray, first: int, n: int, col: int) -> int:
     return -1
 
 
-@inline
+@jit
 def _geometry(m: int, rx: np.ndarray, ry: np.ndarray, dist: np.ndarray, phi: np.ndarray,
               beta: np.ndarray, known: np.ndarray, ok: np.ndarray, radius: float,
               max_range: float) -> None:
@@ -398,7 +393,7 @@ def _geometry(m: int, rx: np.ndarray, ry: np.ndarray, dist: np.ndarray, phi: np.
     beta[m] = math.asin(min(radius / dist[m], 1.0)) if ok[m] else 0.0
 
 
-@inline
+@jit
 def _relevant(m: int, n_c: int, rx: np.ndarray, ry: np.ndarray, d2: np.ndarray,
               dist: np.ndarray, phi: np.ndarray, beta: np.ndarray, known: np.ndarray,
               ok: np.ndarray, key: np.ndarray, radius: float, max_range: float, gap: float,
