@@ -743,11 +743,6 @@ MUTANTS: tuple[Mutant, ...] = (
            ("tests/sim/test_candidate_search.py",),
            "the squared-distance test lists a point up to 1e-9 beyond the reach that hypot"
            " rules out"),
-    Mutant("relevant_cheap_rejection_too_wide", "circnav_phys/sim/_kernels/sensing.py",
-           "                if cross * cross > k2 * far:\n",
-           "                if cross * cross > 0.25 * k2 * far:\n",
-           ("tests/sim/test_candidate_search.py",),
-           "the relevant set's cheap test rules out disks the exact rule keeps"),
 )
 
 

@@ -1,9 +1,10 @@
 """The large-N sensing's cheap tests decide what their exact forms decide (issue 23, item
 2, branch h27b): the candidate search's squared-distance test (``candidates.within``)
 is ``math.hypot(dx, dy) <= reach`` and the grid lists every column the brute-force
-hypot rule lists; the relevant set's rejection without roots or divisions
-(``sensing._relevant``) gives the set the exact rule gives on every disk. Each on many
-random scenes with points at the range's edge (ties, one ulp either side), and the
+hypot rule lists; the lazy sensing's relevant set (``sensing._relevant``, which rules
+disks out from the angle between directions before computing their geometry) is the
+set the exact rule gives on every disk. Each on many random scenes with points at the
+range's edge or the rule's threshold (ties, one ulp or 1e-12 either side), and the
 scenes are shown to contain the cases a wrong cheap test would get wrong."""
 
 from __future__ import annotations
@@ -149,7 +150,7 @@ def _relevant_both_ways(rx: np.ndarray, ry: np.ndarray, m: int,
     return results[0], results[1]
 
 
-def test_the_cheap_rejection_keeps_every_relevant_disk() -> None:
+def test_the_relevant_sets_rejection_keeps_every_relevant_disk() -> None:
     rng = np.random.default_rng(11)
     related = 0
     for _ in range(400):

@@ -402,28 +402,12 @@ def _relevant(m: int, n_c: int, rx: np.ndarray, ry: np.ndarray, d2: np.ndarray,
     sense_raycast's rule). A disk clearly out of reach is ruled out from the angle between
     the two directions alone: the rule's threshold beta_q + beta_m (1 + gap) is below
     (pi/2) R_s (1/d_q + (1 + gap)/d_m) =: T, so cos(sep) < 1 - T^2/2 <= cos T rules it out;
-    the others get their exact angles and the exact rule. Before that test's root and
-    divisions, a cheaper one rules out most: with (a + b)^2 <= 2 a^2 + 2 b^2,
-    ``far`` = 2 (d_m^2 + (1 + gap)^2 d_q^2) >= (d_m + (1 + gap) d_q)^2, so directions
-    less than a right angle apart with cross^2 > (pi R_s / 2)^2 far have sin(sep) > T
-    (sep > T), and those a right angle or more apart are out if R_s^2 far < d_q^2 d_m^2
-    (T < pi/2); each with a relative margin of 1e-9 for rounding."""
+    the others get their exact angles and the exact rule."""
     n_rel = 0
-    d2_m = dist[m] * dist[m]
-    c2 = (1.0 + gap) * (1.0 + gap)
-    k2 = (0.5 * math.pi * radius) ** 2
-    r2 = radius * radius
     for q in range(n_c):
         if key[q] <= 0.0 and not known[q]:
             continue  # not ok (inside the observer's disk, or out of range)
         if q != m and not known[q]:
-            far = 2.0 * (d2_m + c2 * d2[q]) * (1.0 + 1e-9)
-            if rx[q] * rx[m] + ry[q] * ry[m] > 0.0:
-                cross = rx[q] * ry[m] - ry[q] * rx[m]
-                if cross * cross > k2 * far:
-                    continue
-            elif r2 * far < d2[q] * d2_m:
-                continue
             d_q = math.sqrt(d2[q])
             bound = 0.5 * math.pi * radius * (1.0 / d_q + (1.0 + gap) / dist[m])
             if bound < 0.5 * math.pi:
