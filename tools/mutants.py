@@ -766,6 +766,13 @@ MUTANTS: tuple[Mutant, ...] = (
            ("tests/sweep/test_sweep_rehearsal.py::"
             "test_a_stop_during_the_rehearsal_ends_the_sweep_without_forking",),
            "a stop during the rehearsal (a compile on a cold cache) waits for it to end"),
+    # ---- branch h27b (issue 23 item 2): the large-N step's candidate search and sensing
+    Mutant("candidates_within_takes_the_band", "circnav_phys/sim/_kernels/candidates.py",
+           "        if d2 < r2 * (1.0 - 1e-9):\n            return True\n",
+           "        if d2 <= r2 * (1.0 + 1e-9):\n            return True\n",
+           ("tests/sim/test_candidate_search.py",),
+           "the squared-distance test lists a point up to 1e-9 beyond the reach that hypot"
+           " rules out"),
 )
 
 
