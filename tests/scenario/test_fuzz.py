@@ -305,14 +305,25 @@ def test_ten_thousand_nested_levels_are_one_error_not_a_recursion_traceback(text
     assert exc.issues == [("", "invalid YAML: document nested too deeply")]
 
 
-def test_nesting_is_refused_whatever_the_recursion_limit():
+def test_nesting_is_refused_whatever_the_recursion_limit(monkeypatch):
     """hypothesis raises the interpreter's recursion limit while its tests run, and the
     10,000-level documents above then parsed (three failures in a full test run): the
-    reader bounds its own stack. The control: a shallow document still reads."""
+    reader bounds its own stack (and MAX_DEPTH refuses what was read, so the bound is
+    checked directly: the limit in force while the document is parsed). The control: a
+    shallow document still reads."""
+    limits: list[int] = []
+    parse = validation._read_yaml
+
+    def watched(*args: Any) -> object:
+        limits.append(sys.getrecursionlimit())
+        return parse(*args)
+
+    monkeypatch.setattr(validation, "_read_yaml", watched)
     old = sys.getrecursionlimit()
     sys.setrecursionlimit(200_000)
     try:
         exc = check_property("[" * 10_000 + "]" * 10_000)
+        assert limits and max(limits) < 200_000  # the reader's own bound, not the caller's
         assert sys.getrecursionlimit() == 200_000  # the caller's limit given back
         assert read_yaml("a: [1, [2, [3]]]", "x") == {"a": [1, [2, [3]]]}
     finally:
