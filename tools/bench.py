@@ -169,11 +169,13 @@ def _sweep_file(tmp: str, samples: int) -> Path:
 
 
 _SWEEP_CHILD = """
-import json, resource, sys, tempfile, time
+import json, sys, tempfile, time
 from pathlib import Path
 sys.path.insert(0, sys.argv[1])
+sys.path.insert(0, str(Path(sys.argv[1]) / "tools"))
 imports = time.process_time()
-import circnav_phys.sim.world  # what this bench's own process imports (as before h27a)
+import bench  # what this bench's own process imports (as before h27a)
+import circnav_phys.sim.world
 from circnav_phys.sweep import backends, load_sweep, run_sweep
 try:  # what writing the table imports (pyarrow imports pandas): an earlier sweep's
     import pandas, pyarrow.parquet
@@ -183,15 +185,11 @@ imports = time.process_time() - imports
 ask = json.loads(sys.argv[2])
 if not ask["rehearse"]:  # the workers load what they need themselves (before h27a)
     backends._rehearsed = lambda jobs, stop: True
-def cpu():
-    own = resource.getrusage(resource.RUSAGE_SELF)
-    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
 with tempfile.TemporaryDirectory() as tmp:
-    before, t0 = cpu(), time.perf_counter()
+    before, t0 = bench._cpu_all(), time.perf_counter()
     run_sweep(load_sweep(ask["spec"]), Path(tmp) / "out", workers=ask["workers"],
               figures=False, batch=ask["batch"])
-    print(json.dumps({"wall": time.perf_counter() - t0, "cpu": cpu() - before,
+    print(json.dumps({"wall": time.perf_counter() - t0, "cpu": bench._cpu_all() - before,
                       "imports": imports}))
 """
 
@@ -237,14 +235,13 @@ def kernels_ready() -> tuple[float, int]:
         from circnav_phys.sim._kernels import batch as kbatch
         from circnav_phys.sim._kernels import chipmunk as kchipmunk
         from circnav_phys.sweep import load_sweep
-        from circnav_phys.sweep.outcome import run_batch, run_sample
+        from circnav_phys.sweep.outcome import rehearse
         from circnav_phys.sweep.sample import sample_job
         with tempfile.TemporaryDirectory() as tmp:
             jobs = [sample_job(load_sweep(bench._sweep_file(tmp, 2)), i) for i in (0, 1)]
-        short = [{{**j, "scenario": {{**j["scenario"], "duration": 0.02}}}} for j in jobs]
         t0 = time.process_time()
-        run_sample(short[0])
-        run_batch(short)
+        rehearse(jobs[:1])  # a few steps alone, then as a batch: what the sweeps load
+        rehearse(jobs)
         misses = sum(sum(k.stats.cache_misses.values()) for m in (kbatch, kchipmunk)
                      for k in vars(m).values() if hasattr(k, "stats"))
         print(json.dumps({{"cpu": time.process_time() - t0,

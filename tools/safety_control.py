@@ -141,19 +141,20 @@ def unbounded(rows_file: Path, bounds: list[float], first: int,
     for dt in dts:
         for bound in bounds:
             got: Counter[str] = Counter()
-            step = dt
+            steps: set[float] = set()
             for name in touched:
                 job = sr.sample_job(sweep, int(name.split("/")[1]))
                 data = sr._variant(job["scenario"], "view", bound)
                 if dt is not None:
                     data["dt"] = dt
-                step = float(data.get("dt", 1e-3))
+                steps.add(float(data["dt"]))
                 row = sr._run({"name": name, "config": "view", "bound": bound,
                                "scenario": data, "classify": job["classify"],
                                "stop_on_contact": True})
                 got[row["outcome"]] += 1
-            print(f"  bound {bound:g} rad/s, dt {step:g} s ({bound * (step or 0):g} rad per"
-                  f" step at most): {dict(got)}", flush=True)
+            shown = ", ".join(f"{s:g}" for s in sorted(steps)) or "-"
+            print(f"  bound {bound:g} rad/s, dt {shown} s ({bound * max(steps, default=0.0):g}"
+                  f" rad per step at most): {dict(got)}", flush=True)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -289,5 +289,7 @@ def rehearse(jobs: Sequence[Mapping[str, Any]]) -> None:
         import scipy.optimize  # noqa: F401 - imported here so that no worker imports it
     except ImportError:  # pragma: no cover - scipy is a dependency
         pass
-    if short:
-        _ = run_batch(short) if len(short) > 1 else [run_sample(short[0])]
+    if len(short) > 1:
+        run_batch(short)
+    elif short:
+        run_sample(short[0])
