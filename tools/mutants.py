@@ -773,6 +773,18 @@ MUTANTS: tuple[Mutant, ...] = (
            ("tests/sim/test_candidate_search.py",),
            "the squared-distance test lists a point up to 1e-9 beyond the reach that hypot"
            " rules out"),
+    # ---- session 31 (issue 23): the phases' scratch memory (_kernels/work.py)
+    Mutant("scratch_never_taken", "circnav_phys/sim/_kernels/work.py",
+           "    if at + size <= buf.shape[0]:\n",
+           "    if at + size < 0:\n",
+           ("tests/sim/test_scratch.py",),
+           "every phase allocates its arrays afresh again (the results are the same: only the"
+           " allocation count sees it)"),
+    Mutant("graph_new_edges_left_stale", "circnav_phys/sim/_kernels/graph.py",
+           "    new[:] = ABSENT\n", "",
+           ("tests/sim/test_scratch.py",),
+           "the graph's new edges start from what the scratch held: an absent column keeps"
+           " an edge"),
 )
 
 

@@ -25,6 +25,7 @@ from ._kernels import graph as kgraph
 from ._kernels import laws as klaws
 from ._kernels import safety as ksafety
 from ._kernels import state as kstate
+from ._kernels import work as kwork
 from .commands import TWIN_LAWS
 from .contacts import _BRUTE_FORCE_MAX
 from .monitors import KINDS
@@ -264,9 +265,26 @@ class WorldArrays:
         changed: the bundle holds the arrays, not copies)."""
         self._st = kstate.new_state(*self._state_arrays())
 
+    def _scratch(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The phases' scratch buffers (_kernels/work.py), grown to what this agent set,
+        sensor and sighting buffer take (kept when large enough: a rebundle after an
+        agent left allocates nothing)."""
+        n = self.ids.shape[0]
+        flags = self._flags
+        need = (kwork.float_words(n, int(flags[kstate.F_SAMPLES]), int(flags[kstate.F_DEPTH]),
+                                  self._s_col.shape[0]),
+                kwork.int_words(n, self._ob_box.shape[0]),
+                kwork.bool_words(n, int(flags[kstate.F_SAMPLES])))
+        have = getattr(self, "_work", None)
+        if have is None or any(a.shape[0] < k for a, k in zip(have, need, strict=True)):
+            self._work = (np.zeros(need[0]), np.zeros(need[1], dtype=np.int64),
+                          np.zeros(need[2], dtype=np.bool_))
+        return self._work
+
     def _state_arrays(self) -> tuple[np.ndarray, ...]:
         """The arrays of the bundle, in :data:`~._kernels.state.FIELDS` order."""
         rec = self._rec
+        wk_f, wk_i, wk_b = self._scratch()
         arrays = dict(
             ids=self.ids, pos=self.pos, gamma=self.gamma, u=self.u, speed=self.speed,
             present=self.present, ranges=self.ranges, limit=self.turn_limit, law=self._law,
@@ -291,7 +309,7 @@ class WorldArrays:
             ob_start=self._ob_start, ob_pts=self._ob_pts, ob_rad=self._ob_rad,
             ob_box=self._ob_box, oclose=self._oclose, saf_cfg=self._saf_cfg,
             obs_at=self._obs_at, s_nbr=self._s_nbr, saf_acc=self._saf_acc,
-            effort=self._effort,
+            effort=self._effort, wk_f=wk_f, wk_i=wk_i, wk_b=wk_b,
             scalars=self._scalars,
             flags=self._flags)
         return tuple(arrays[name] for name in kstate.FIELDS)

@@ -34,6 +34,7 @@ from ..laws.angles import wrap_array
 from ..scenario.model import Sensor
 from ._kernels import candidates as _kc
 from ._kernels import sensing as _k
+from ._kernels import work as _kw
 
 __all__ = ["Reading", "Scanner", "Sensing", "Sightings", "candidates"]
 
@@ -123,10 +124,12 @@ class Sensing:
             cfg = self.config
             n = _k.sense_raycast(pos, obs, ranges, start, self._cols, self.radius, cfg.rays,
                                  cfg.refine_depth, s_start, self._s_col, self._s_vals,
-                                 self._s_flags, wanted, False, self.obstacles)
+                                 self._s_flags, wanted, False, self.obstacles,
+                                 _kw.no_scratch())
         else:
             n = _k.sense_ideal(pos, obs, ranges, start, self._cols, self.radius, s_start,
-                               self._s_col, self._s_vals, self._s_flags, self.obstacles)
+                               self._s_col, self._s_vals, self._s_flags, self.obstacles,
+                               _kw.no_scratch())
         vals = self._s_vals[:n]
         if self.noisy and n:
             self.add_noise(vals)
@@ -154,7 +157,7 @@ class Sensing:
             return self._candidates_unlimited(pos, present, obs, reach, wanted, start)
         while True:
             total = _kc.candidates(pos, present, obs, reach, wanted, DENSE_MAX, start,
-                                  self._cols)
+                                  self._cols, np.empty(present.shape[0], dtype=np.int64))
             if total >= 0:
                 return int(total)
             self._cols = np.zeros(2 * self._cols.shape[0], dtype=np.int64)
@@ -180,7 +183,8 @@ class Sensing:
             sub = np.flatnonzero(finite)
             sub_start = np.zeros(sub.size + 1, dtype=np.int64)
             while _kc.candidates(pos, present, obs[sub], reach[sub], wanted[sub], DENSE_MAX,
-                                sub_start, self._cols) < 0:
+                                sub_start, self._cols,
+                                np.empty(present.shape[0], dtype=np.int64)) < 0:
                 self._cols = np.zeros(2 * self._cols.shape[0], dtype=np.int64)
             for m, row in enumerate(sub.tolist()):
                 lists[row] = self._cols[sub_start[m]:sub_start[m + 1]].tolist()

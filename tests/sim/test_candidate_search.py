@@ -94,7 +94,7 @@ def test_the_grid_lists_what_the_hypot_rule_lists() -> None:
         start = np.zeros(obs.size + 1, np.int64)
         cols = np.zeros(64 * obs.size + 64, np.int64)
         total = kc.candidates(pos, present, obs, reach, wanted.astype(np.int64), 64, start,
-                              cols)
+                              cols, np.empty(n, np.int64))
         assert total >= 0
         got = [list(cols[start[b]:start[b + 1]]) for b in range(obs.size)]
         assert got == _brute(pos, present, obs, reach, wanted)

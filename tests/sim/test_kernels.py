@@ -22,6 +22,7 @@ from circnav_phys.sim._kernels import contacts as kcontacts
 from circnav_phys.sim._kernels import graph as kgraph
 from circnav_phys.sim._kernels import laws as klaws
 from circnav_phys.sim._kernels import sensing as ksensing
+from circnav_phys.sim._kernels import work as kwork
 from circnav_phys.sim.contacts import segment_min_distance
 from circnav_phys.sim.raycast import sense_disks
 from circnav_phys.sim.topology import build_graph
@@ -97,7 +98,8 @@ NO_OBSTACLES = (np.zeros(1, np.int64), np.zeros((0, 2)), np.zeros(0), np.zeros((
 
 
 def _kernel_sense(origin, centres, radius, max_range, samples=7, depth=24, lazy=False,
-                  wanted=-1, geo=NO_OBSTACLES):
+                  wanted=-1, geo=NO_OBSTACLES, work=None):
+    work = kwork.no_scratch() if work is None else work
     pos = np.vstack([origin, centres]).astype(np.float64)
     m = len(centres)
     s_col = np.zeros(m, np.int64)
@@ -107,7 +109,7 @@ def _kernel_sense(origin, centres, radius, max_range, samples=7, depth=24, lazy=
     n = ksensing.sense_raycast(pos, np.array([0], np.int64), np.array([max_range]),
                                np.array([0, m], np.int64), np.arange(1, m + 1, dtype=np.int64),
                                radius, samples, depth, s_start, s_col, s_vals, s_flags,
-                               np.array([wanted], np.int64), lazy, geo)
+                               np.array([wanted], np.int64), lazy, geo, work)
     return {int(s_col[q]) - 1: (s_vals[q].copy(), s_flags[q].copy()) for q in range(n)}
 
 
@@ -171,6 +173,31 @@ def test_lazy_sensing_chooses_the_out_neighbour_full_sensing_chooses():
         assert (wanted - 1 in lazy) == (wanted - 1 in full)
         left_out += len(full) - len(lazy)
     assert left_out > 1000  # most sightings were not sensed
+
+
+def test_lazy_sensing_reads_nothing_from_its_scratch_it_did_not_write():
+    """The world's scratch (work.py) holds whatever the last phase left there: the lazy
+    sensor given scratch full of garbage (NaN, huge integers, True), from an offset, gives
+    exactly what fresh arrays give, on the scenes above."""
+    rng = np.random.default_rng(6)
+    radius = 0.5
+    taken = 0
+    for k in range(600):
+        origin, centres, max_range = _scene(rng, k, radius)
+        wanted = int(rng.integers(1, len(centres) + 1)) if k % 4 == 0 else -1
+        n = len(centres) + 1
+        dirty = (np.full(kwork.float_words(n, 7, 24, n) + 3, np.nan),
+                 np.full(kwork.int_words(n, 0) + 2, 2**40, np.int64),
+                 np.ones(kwork.bool_words(n, 7), np.bool_), 3, 2)
+        fresh = _kernel_sense(origin, centres, radius, max_range, lazy=True, wanted=wanted)
+        got = _kernel_sense(origin, centres, radius, max_range, lazy=True, wanted=wanted,
+                            work=dirty)
+        assert got.keys() == fresh.keys()
+        for d in got:
+            np.testing.assert_array_equal(got[d][0], fresh[d][0])
+            np.testing.assert_array_equal(got[d][1], fresh[d][1])
+        taken += np.isfinite(dirty[0]).sum() > 0
+    assert taken == 600  # the scratch was used (written) every time
 
 
 def test_the_graph_kernel_is_topology_py():

@@ -26,6 +26,7 @@ from circnav_phys.scenario.obstacles import (
 )
 from circnav_phys.sim import raycast
 from circnav_phys.sim._kernels import sensing as ksensing
+from circnav_phys.sim._kernels import work as kwork
 
 RADIUS = 0.5
 
@@ -98,10 +99,11 @@ def _kernel(origin, centres, max_range, geo, lazy=False, ideal=False):
     args = (pos, np.array([0], np.int64), np.array([max_range]), np.array([0, m], np.int64),
             np.arange(1, m + 1, dtype=np.int64), RADIUS)
     if ideal:
-        n = ksensing.sense_ideal(*args, s_start, s_col, s_vals, s_flags, geo)
+        n = ksensing.sense_ideal(*args, s_start, s_col, s_vals, s_flags, geo,
+                                 kwork.no_scratch())
     else:
         n = ksensing.sense_raycast(*args, 7, 24, s_start, s_col, s_vals, s_flags,
-                                   np.array([-1], np.int64), lazy, geo)
+                                   np.array([-1], np.int64), lazy, geo, kwork.no_scratch())
     return {int(s_col[q]) - 1: (s_vals[q].copy(), s_flags[q].copy()) for q in range(n)}
 
 

@@ -19,7 +19,7 @@ __all__ = ["candidates"]
 @jit
 def candidates(pos: np.ndarray, present: np.ndarray, obs: np.ndarray, reach: np.ndarray,
                wanted: np.ndarray, dense_max: int, start: np.ndarray,
-               cols: np.ndarray) -> int:
+               cols: np.ndarray, live: np.ndarray) -> int:
     """Per observer ``obs[b]``: every other present column whose centre is within
     ``reach[b]`` (finite), ascending, then ``wanted[b]`` if it is a column not listed
     (-1: none). Writes ``cols[start[b]:start[b+1]]``; returns the total, or -1 if
@@ -27,8 +27,14 @@ def candidates(pos: np.ndarray, present: np.ndarray, obs: np.ndarray, reach: np.
 
     Up to ``dense_max`` present agents every pair is tested; beyond, a uniform grid of
     cells at least as wide as the largest reach is scanned (3 x 3 cells per observer).
+    ``live``: scratch of at least ``len(present)`` integers (the present columns go there).
     """
-    live = np.flatnonzero(present)
+    n_live = 0
+    for c in range(present.shape[0]):
+        if present[c]:
+            live[n_live] = c
+            n_live += 1
+    live = live[:n_live]
     total = 0
     start[0] = 0
     cap = cols.shape[0]

@@ -26,6 +26,7 @@ from .laws import (
     derived_e2_bar,
     wrap,
 )
+from .work import take
 
 ABSENT = -3  # an out-edge entry for a column that is not in the graph
 UNSET = -2  # static topology: a follower that has not picked yet
@@ -126,7 +127,7 @@ def commit_sample(t: float, obs: np.ndarray, start: np.ndarray, s_col: np.ndarra
                   reason: np.ndarray, culprit: np.ndarray, fol_e1: np.ndarray,
                   fol_e2: np.ndarray, sigma: np.ndarray, default_sigma: float,
                   e2_bar: np.ndarray, on: np.ndarray, events: np.ndarray,
-                  switches: np.ndarray) -> tuple[int, int, int]:
+                  switches: np.ndarray, work: np.ndarray) -> tuple[int, int, int]:
     """Choose out-edges from one sample, rebuild the graph if they changed, hold readings.
 
     ``s_vals`` (S, 3): range, bearing, alpha of each sighting, observer ``b``'s in
@@ -134,11 +135,14 @@ def commit_sample(t: float, obs: np.ndarray, start: np.ndarray, s_col: np.ndarra
     new ones on return; ``order``/``root``/``reason``/``culprit``/``e2_bar`` are
     rewritten only when the edges changed. ``prev`` (n, 3): the rate estimator's last
     sample per follower (neighbour, t, heading). Returns (len(order) or -1 if the graph
-    is unchanged, monitor events written, switches written).
+    is unchanged, monitor events written, switches written). ``work``: integer scratch
+    (work.py) for the new edges.
     """
     n = out.shape[0]
-    new = np.full(n, ABSENT, np.int64)
-    pick_at = np.full(n, -1, np.int64)  # the sighting index of each follower's edge
+    new, at = take(work, 0, n)
+    pick_at, _ = take(work, at, n)  # the sighting index of each follower's edge
+    new[:] = ABSENT
+    pick_at[:] = -1
     n_ev = 0
     for b in range(obs.shape[0]):
         c = obs[b]

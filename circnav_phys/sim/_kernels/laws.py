@@ -19,6 +19,7 @@ import numpy as np
 from . import jit
 from .events import event
 from .safety import filter_command
+from .work import take
 
 PI = math.pi
 TWO_PI = 2.0 * math.pi
@@ -220,7 +221,8 @@ def guide(order: np.ndarray, law: np.ndarray, role: np.ndarray, pos: np.ndarray,
           w_rate: np.ndarray, tau: np.ndarray, limit: np.ndarray, binds: np.ndarray,
           on: np.ndarray, events: np.ndarray, scalars: np.ndarray, rate_from_body: bool,
           sampled: bool, delayed: bool, rate_now: bool, law_a: np.ndarray,
-          law_v: np.ndarray, safety: tuple) -> tuple[int, int, float]:  # type: ignore[type-arg]
+          law_v: np.ndarray, safety: tuple,  # type: ignore[type-arg]
+          work: np.ndarray, at: int) -> tuple[int, int, float]:
     """Every agent's command in ``order`` (leaders first, then down the graph).
 
     ``u`` holds the rates applied over the previous step on entry and this step's on
@@ -241,7 +243,8 @@ def guide(order: np.ndarray, law: np.ndarray, role: np.ndarray, pos: np.ndarray,
     filter's settings, column -> observer index, the held sample's sightings (start,
     columns, values, neighbour state) and counters, the safety radius and which columns
     are present (a filter's view, issue 22); an agent with
-    the filter on has its limited command filtered (safety.filter_command). Returns
+    the filter on has its limited command filtered (safety.filter_command), its rows
+    taken from the float scratch ``work`` from offset ``at`` (work.py). Returns
     (number of monitor events written, the column whose command was not finite or -1,
     that command); on a
     non-finite command the loop stops there and that agent's command is left as it was
@@ -259,9 +262,10 @@ def guide(order: np.ndarray, law: np.ndarray, role: np.ndarray, pos: np.ndarray,
         if saf_cfg[c, 0] > 0.0:
             filtering = True
     n_sc = max(s_col.shape[0], pos.shape[0]) if filtering else 0
-    sc_a = np.empty(n_sc)
-    sc_b = np.empty(n_sc)
-    sc_nb = np.empty((n_sc, 2))
+    sc_a, at = take(work, at, n_sc)  # the filter's rows: float scratch (work.py)
+    sc_b, at = take(work, at, n_sc)
+    flat_nb, at = take(work, at, 2 * n_sc)
+    sc_nb = flat_nb.reshape((n_sc, 2))
     for c in order:
         if role[c] == ROLE_FOLLOWER and sampled and rate_from_body:
             if held_j[c] >= 0:

@@ -434,13 +434,20 @@ def sense_isolated(k: int, phi: np.ndarray, beta: np.ndarray, dist: np.ndarray,
 def sampling(samples: int, depth: int) -> tuple[np.ndarray, np.ndarray]:
     """raycast.py's sample offsets (in units of beta, with the two uncast bracket ends)
     and the bisection's step fractions."""
-    gap = 2.0 / (samples + 1)
     u = np.empty(samples + 2)
+    fracs = np.empty(depth)
+    sampling_into(u, fracs)
+    return u, fracs
+
+
+@jit
+def sampling_into(u: np.ndarray, fracs: np.ndarray) -> None:
+    """:func:`sampling` written into ``u`` (samples + 2) and ``fracs`` (depth)."""
+    samples = u.shape[0] - 2
+    gap = 2.0 / (samples + 1)
     for m in range(samples + 2):
         u[m] = m * gap - 1.0
     u[0] -= 0.5 * gap
     u[samples + 1] += 0.5 * gap
-    fracs = np.empty(depth)
-    for level in range(depth):
+    for level in range(fracs.shape[0]):
         fracs[level] = 0.5 ** (level + 1)
-    return u, fracs

@@ -54,6 +54,7 @@ import numpy as np
 from . import jit, rays
 from .laws import wrap
 from .obstacles import ray_hit
+from .work import take
 
 #: Noisy or tiny visible angles are clipped to [ALPHA_MIN, pi] (sensor.py's _ALPHA_MIN).
 ALPHA_MIN = 1e-9
@@ -94,12 +95,14 @@ def near_obstacles(ox: float, oy: float, cx: float, cy: float, reach: float,
 @jit
 def sense_ideal(pos: np.ndarray, obs: np.ndarray, ranges: np.ndarray, start: np.ndarray,
                 cols: np.ndarray, radius: float, s_start: np.ndarray, s_col: np.ndarray,
-                s_vals: np.ndarray, s_flags: np.ndarray, geo: tuple) -> int:  # type: ignore[type-arg]
+                s_vals: np.ndarray, s_flags: np.ndarray, geo: tuple,  # type: ignore[type-arg]
+                work: tuple) -> int:  # type: ignore[type-arg]
     """Exact range, bearing and ``2 asin(R_s / r)`` of every candidate within range whose
     centre the observer can see: no obstacle (``geo``: the packed obstacles' start,
-    points, radius and bounding circles) crosses the segment between the centres."""
+    points, radius and bounding circles) crosses the segment between the centres.
+    ``work``: scratch, as :func:`sense_raycast`'s."""
     ob_start, ob_pts, ob_rad, ob_box = geo
-    ob_rel = np.empty(ob_box.shape[0], np.int64)
+    ob_rel, _ = take(work[1], work[4], ob_box.shape[0])
     n_s = 0
     for b in range(obs.shape[0]):
         s_start[b] = n_s
@@ -164,7 +167,7 @@ def sense_raycast(pos: np.ndarray, obs: np.ndarray, ranges: np.ndarray,
                   start: np.ndarray, cols: np.ndarray, radius: float, samples: int,
                   depth: int, s_start: np.ndarray, s_col: np.ndarray, s_vals: np.ndarray,
                   s_flags: np.ndarray, wanted: np.ndarray, lazy: bool,
-                  geo: tuple) -> int:  # type: ignore[type-arg]
+                  geo: tuple, work: tuple) -> int:  # type: ignore[type-arg]
     """raycast.sense_disks_batch for every observer: sightings in candidate order.
 
     Writes ``s_col``, ``s_vals`` (range, bearing, alpha; alpha clipped to
@@ -184,29 +187,36 @@ def sense_raycast(pos: np.ndarray, obs: np.ndarray, ranges: np.ndarray,
     ``geo`` (the packed obstacles' start, points, radius and bounding circles): a ray
     is stopped by the first obstacle it meets; a disk that an obstacle may hide
     (:func:`near_obstacles`) is sensed with real rays throughout.
+
+    ``work`` (the sensor's scratch, work.py): the float, integer and boolean buffers and
+    the next free float and integer offsets in them (work.no_scratch(): none, fresh
+    arrays).
     """
     if lazy:
         return _sense_contenders(pos, obs, ranges, start, cols, radius, samples, depth,
-                                 s_start, s_col, s_vals, s_flags, wanted, geo)
+                                 s_start, s_col, s_vals, s_flags, wanted, geo, work)
     ob_start, ob_pts, ob_rad, ob_box = geo
-    ob_rel = np.empty(ob_box.shape[0], np.int64)
-    u, fracs = rays.sampling(samples, depth)
+    wf, wi, wb, f_at, i_at = work
+    ob_rel, i_at = take(wi, i_at, ob_box.shape[0])
+    u, f_at = take(wf, f_at, samples + 2)
+    fracs, f_at = take(wf, f_at, depth)
+    rays.sampling_into(u, fracs)
     gap = 2.0 / (samples + 1)
     m_max = 0
     for b in range(obs.shape[0]):
         m_max = max(m_max, start[b + 1] - start[b])
-    rx = np.empty(m_max)
-    ry = np.empty(m_max)
-    dist = np.empty(m_max)
-    phi = np.empty(m_max)
-    beta = np.empty(m_max)
-    ok = np.empty(m_max, np.bool_)
-    rel = np.empty(m_max, np.int64)
-    offsets = np.empty(samples + 2)
-    own_root = np.empty(samples + 2)
-    sees = np.empty(samples + 2, np.bool_)
-    edges = np.empty(4 + 2 * m_max)
-    out = np.empty(5)
+    rx, f_at = take(wf, f_at, m_max)
+    ry, f_at = take(wf, f_at, m_max)
+    dist, f_at = take(wf, f_at, m_max)
+    phi, f_at = take(wf, f_at, m_max)
+    beta, f_at = take(wf, f_at, m_max)
+    offsets, f_at = take(wf, f_at, samples + 2)
+    own_root, f_at = take(wf, f_at, samples + 2)
+    edges, f_at = take(wf, f_at, 4 + 2 * m_max)
+    out, f_at = take(wf, f_at, 5)
+    rel, i_at = take(wi, i_at, m_max)
+    ok, b_at = take(wb, 0, m_max)
+    sees, b_at = take(wb, b_at, samples + 2)
     n_s = 0
     for b in range(obs.shape[0]):
         s_start[b] = n_s
@@ -249,10 +259,14 @@ def _sense_contenders(pos: np.ndarray, obs: np.ndarray, ranges: np.ndarray,
                       start: np.ndarray, cols: np.ndarray, radius: float, samples: int,
                       depth: int, s_start: np.ndarray, s_col: np.ndarray,
                       s_vals: np.ndarray, s_flags: np.ndarray, wanted: np.ndarray,
-                      geo: tuple) -> int:  # type: ignore[type-arg]
+                      geo: tuple, work: tuple) -> int:  # type: ignore[type-arg]
     """sense_raycast(lazy=True): see there. The geometry (bearing, half-angle) of a
-    candidate is computed only when one of the tried disks could compete with it."""
-    u, fracs = rays.sampling(samples, depth)
+    candidate is computed only when one of the tried disks could compete with it. Its
+    arrays are taken from ``work``'s scratch (work.py)."""
+    wf, wi, wb, f_at, i_at = work
+    u, f_at = take(wf, f_at, samples + 2)
+    fracs, f_at = take(wf, f_at, depth)
+    rays.sampling_into(u, fracs)
     gap = 2.0 / (samples + 1)
     r2 = radius * radius
     # The bisection's error on an angle is below h 2**-depth, h = 3 beta / (samples + 1)
@@ -261,26 +275,27 @@ def _sense_contenders(pos: np.ndarray, obs: np.ndarray, ranges: np.ndarray,
     m_max = 0
     for b in range(obs.shape[0]):
         m_max = max(m_max, start[b + 1] - start[b])
-    rx = np.empty(m_max)
-    ry = np.empty(m_max)
-    d2 = np.empty(m_max)
-    dist = np.empty(m_max)
-    phi = np.empty(m_max)
-    beta = np.empty(m_max)
-    known = np.empty(m_max, np.bool_)  # phi, beta, dist computed
-    ok = np.empty(m_max, np.bool_)
-    key = np.empty(m_max)  # sin^2 of the unoccluded visible half-angle: an upper bound
-    by_key = np.empty(m_max, np.int64)
-    listed = np.empty(m_max, np.bool_)
-    tried = np.empty(m_max, np.bool_)
-    rel = np.empty(m_max, np.int64)
-    offsets = np.empty(samples + 2)
-    own_root = np.empty(samples + 2)
-    sees = np.empty(samples + 2, np.bool_)
-    edges = np.empty(4 + 2 * m_max)
-    out = np.empty(5)
-    outs = np.empty((m_max, 5))
-    ob_rel = np.empty(geo[3].shape[0], np.int64)
+    rx, f_at = take(wf, f_at, m_max)
+    ry, f_at = take(wf, f_at, m_max)
+    d2, f_at = take(wf, f_at, m_max)
+    dist, f_at = take(wf, f_at, m_max)
+    phi, f_at = take(wf, f_at, m_max)
+    beta, f_at = take(wf, f_at, m_max)
+    key, f_at = take(wf, f_at, m_max)  # sin^2 of the unoccluded visible half-angle: a bound
+    offsets, f_at = take(wf, f_at, samples + 2)
+    own_root, f_at = take(wf, f_at, samples + 2)
+    edges, f_at = take(wf, f_at, 4 + 2 * m_max)
+    out, f_at = take(wf, f_at, 5)
+    flat_outs, f_at = take(wf, f_at, 5 * m_max)
+    outs = flat_outs.reshape((m_max, 5))
+    by_key, i_at = take(wi, i_at, m_max)
+    rel, i_at = take(wi, i_at, m_max)
+    ob_rel, i_at = take(wi, i_at, geo[3].shape[0])
+    known, b_at = take(wb, 0, m_max)  # phi, beta, dist computed
+    ok, b_at = take(wb, b_at, m_max)
+    listed, b_at = take(wb, b_at, m_max)
+    tried, b_at = take(wb, b_at, m_max)
+    sees, b_at = take(wb, b_at, samples + 2)
     n_s = 0
     for b in range(obs.shape[0]):
         s_start[b] = n_s

@@ -71,6 +71,8 @@ FIELDS = (
     "saf_cfg", "obs_at", "s_nbr", "saf_acc",
     # each agent's turn-rate effort: integral of |u| dt, of u^2 dt, and its time present
     "effort",
+    # the phases' scratch memory: floats, integers, booleans (work.py)
+    "wk_f", "wk_i", "wk_b",
     # scalars and flags
     "scalars", "flags",
 )
@@ -105,7 +107,7 @@ def new_state(ids, pos, gamma, u, speed, present, ranges, limit, law, role, lead
               law_a, law_v, tail_t, tail_x, tail_y, tail_u, tail_a, tail_v, v_act, u_cmd,
               w_rate, tau, use_j, use_held, use_e2, lin, lring, dl_step, dl_j, dl_held,
               dl_e2, dl_u, ob_start, ob_pts, ob_rad, ob_box, oclose, saf_cfg, obs_at, s_nbr,
-              saf_acc, effort, scalars, flags):  # type: ignore[no-untyped-def]
+              saf_acc, effort, wk_f, wk_i, wk_b, scalars, flags):  # type: ignore[no-untyped-def]
     """A StepState from its arrays (compiled and cached: the proxy's own constructor is
     compiled anew in every process, which costs seconds)."""
     return StepState(ids, pos, gamma, u, speed, present, ranges, limit, law, role, lead,
@@ -117,4 +119,4 @@ def new_state(ids, pos, gamma, u, speed, present, ranges, limit, law, role, lead
                      tail_x, tail_y, tail_u, tail_a, tail_v, v_act, u_cmd, w_rate, tau,
                      use_j, use_held, use_e2, lin, lring, dl_step, dl_j, dl_held, dl_e2,
                      dl_u, ob_start, ob_pts, ob_rad, ob_box, oclose, saf_cfg, obs_at,
-                     s_nbr, saf_acc, effort, scalars, flags)
+                     s_nbr, saf_acc, effort, wk_f, wk_i, wk_b, scalars, flags)

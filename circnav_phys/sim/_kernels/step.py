@@ -53,42 +53,46 @@ from .state import (
     S_TX,
     S_TY,
 )
+from .work import take
 
 CANDIDATES_TOO_MANY = -1  # grow cand_cols and call again
 SIGHTINGS_TOO_MANY = -2  # grow the sighting buffers and call again
 
 
 @jit
-def _candidates_phase(st: Any) -> tuple[int, np.ndarray, np.ndarray]:
+def _candidates_phase(st: Any) -> tuple[int, np.ndarray, np.ndarray, int, int]:
     """Every follower's candidates (the first stage of sensing, either model). Returns
     (the number of candidates, or CANDIDATES_TOO_MANY / SIGHTINGS_TOO_MANY; the
-    observers' ranges; each observer's wanted column, -1 for none)."""
+    observers' ranges; each observer's wanted column, -1 for none; the next free offsets
+    of the float and integer scratch, work.py, where the ranges and wanted are taken)."""
     flags = st.flags
     b = flags[F_N_OBS]
     obs = st.obs[:b]
     radius = st.scalars[S_RADIUS]
-    ranges = np.empty(b)
-    reach = np.empty(b)
-    wanted = np.full(b, -1, np.int64)
+    ranges, f_at = take(st.wk_f, 0, b)
+    reach, f_at = take(st.wk_f, f_at, b)
+    wanted, i_at = take(st.wk_i, 0, b)
     raycast = flags[F_RAYCAST] == 1
     for m in range(b):
         c = obs[m]
         ranges[m] = st.ranges[c]
         reach[m] = ranges[m] + radius if raycast else ranges[m]
         j = st.fixed[c]
+        wanted[m] = -1
         if flags[F_STATIC] == 1 and j >= 0 and st.present[j]:
             wanted[m] = j  # a static graph's fixed neighbour is measured even if far
     start = st.cand_start[: b + 1]
     if flags[F_GIVEN] == 0:
+        live, _ = take(st.wk_i, i_at, st.present.shape[0])
         total = candidates(st.pos, st.present, obs, reach, wanted, flags[F_DENSE_MAX], start,
-                           st.cand_cols)
+                           st.cand_cols, live)
         if total < 0:
-            return CANDIDATES_TOO_MANY, ranges, wanted
+            return CANDIDATES_TOO_MANY, ranges, wanted, f_at, i_at
     else:
         total = start[b]
     if total > st.s_col.shape[0]:
-        return SIGHTINGS_TOO_MANY, ranges, wanted
-    return total, ranges, wanted
+        return SIGHTINGS_TOO_MANY, ranges, wanted, f_at, i_at
+    return total, ranges, wanted, f_at, i_at
 
 
 # Sensing is two phases, one per sensor model, so that a run compiles only its model's
@@ -99,7 +103,7 @@ def _candidates_phase(st: Any) -> tuple[int, np.ndarray, np.ndarray]:
 def sense_raycast_phase(st: Any) -> int:
     """Every follower senses with the ray-cast sensor: candidates, then rays. Returns the
     number of sightings (in ``s_*``), or one of the negative codes above."""
-    total, ranges, wanted = _candidates_phase(st)
+    total, ranges, wanted, f_at, i_at = _candidates_phase(st)
     if total < 0:
         return total
     flags = st.flags
@@ -108,21 +112,21 @@ def sense_raycast_phase(st: Any) -> int:
     return sense_raycast(st.pos, st.obs[:b], ranges, st.cand_start[: b + 1], st.cand_cols,
                          st.scalars[S_RADIUS], flags[F_SAMPLES], flags[F_DEPTH],
                          st.s_start[: b + 1], st.s_col, st.s_vals, st.s_flags, wanted,
-                         flags[F_LAZY] == 1, geo)
+                         flags[F_LAZY] == 1, geo, (st.wk_f, st.wk_i, st.wk_b, f_at, i_at))
 
 
 @jit
 def sense_ideal_phase(st: Any) -> int:
     """Every follower senses with the ideal sensor: candidates, then the exact geometry.
     Returns the number of sightings (in ``s_*``), or one of the negative codes above."""
-    total, ranges, wanted = _candidates_phase(st)
+    total, ranges, wanted, f_at, i_at = _candidates_phase(st)
     if total < 0:
         return total
     b = st.flags[F_N_OBS]
     geo = (st.ob_start, st.ob_pts, st.ob_rad, st.ob_box)
     return sense_ideal(st.pos, st.obs[:b], ranges, st.cand_start[: b + 1], st.cand_cols,
                        st.scalars[S_RADIUS], st.s_start[: b + 1], st.s_col, st.s_vals,
-                       st.s_flags, geo)
+                       st.s_flags, geo, (st.wk_f, st.wk_i, st.wk_b, f_at, i_at))
 
 
 @jit
@@ -136,7 +140,7 @@ def commit(st: Any, n_s: int) -> tuple[int, int, int]:
         st.present, st.role, st.id_order, st.id_rank, flags[F_STATIC] == 1, st.fixed, st.out,
         st.gamma, st.speed, flags[F_ESTIMATE] == 1, st.prev, st.held_j, st.held, st.order,
         st.root, st.reason, st.culprit, st.fol_e1, st.fol_e2, st.sigma,
-        st.scalars[S_DEFAULT_SIGMA], st.e2_bar, st.on, st.events, st.switches)
+        st.scalars[S_DEFAULT_SIGMA], st.e2_bar, st.on, st.events, st.switches, st.wk_i)
     for q in range(n_s):  # what the safety filter reads of each sighting (issue 14)
         j = st.s_col[q]
         st.s_nbr[q, N_HEADING] = st.gamma[j]
@@ -171,7 +175,7 @@ def pre_guide(st: Any) -> None:
 @jit
 def guide_phase(st: Any, start: int, stop: int) -> tuple[int, int, float]:
     """The laws of ``order[start:stop]`` (laws.guide): (events, bad column, its command)."""
-    scalars = np.empty(5)
+    scalars, f_at = take(st.wk_f, 0, 5)
     scalars[0] = st.scalars[S_T]
     scalars[1] = st.scalars[S_TX]
     scalars[2] = st.scalars[S_TY]
@@ -184,7 +188,7 @@ def guide_phase(st: Any, start: int, stop: int) -> tuple[int, int, float]:
                  flags[F_RATE_BODY] == 1, flags[F_SAMPLED] == 1, flags[F_DELAY] > 0,
                  flags[F_RATE_NOW] == 1, st.law_a, st.law_v,
                  (st.saf_cfg, st.obs_at, st.s_start, st.s_col, st.s_vals, st.s_nbr,
-                  st.saf_acc, st.scalars[S_RADIUS], st.present))
+                  st.saf_acc, st.scalars[S_RADIUS], st.present), st.wk_f, f_at)
 
 
 @jit
@@ -192,11 +196,13 @@ def filter_phase(st: Any, c: int, value: float) -> tuple[float, int]:
     """One agent's (limited) command through the safety filter: a law evaluated in
     Python goes through the same filter as a compiled one. Returns (command, events)."""
     n_sc = max(st.s_col.shape[0], st.pos.shape[0])
+    sc_a, at = take(st.wk_f, 0, n_sc)  # the filter's rows (work.py), as laws.guide's
+    sc_b, at = take(st.wk_f, at, n_sc)
+    flat_nb, at = take(st.wk_f, at, 2 * n_sc)
     return filter_command(c, value, st.limit[c], st.scalars[S_T], st.pos, st.present,
                           st.gamma, st.speed, st.scalars[S_RADIUS], st.saf_cfg, st.obs_at,
                           st.s_start, st.s_col, st.s_vals, st.s_nbr, st.saf_acc, st.on,
-                          st.events, 0, np.empty(n_sc), np.empty(n_sc),
-                          np.empty((n_sc, 2)))
+                          st.events, 0, sc_a, sc_b, flat_nb.reshape((n_sc, 2)))
 
 
 @jit
