@@ -22,7 +22,8 @@ ratios. The figures and the command go in docs/performance.md.
    (nothing an earlier one loaded is inherited); the kernels are loaded, or compiled
    where the cache lacks them, in another fresh process first, and that is printed, so
    that no timed sweep compiles; the batched sweep is timed in rounds interleaved with
-   the same sweep without the parent's rehearsal (branch h27a).
+   the same sweep without the parent's rehearsal (branch h27a); then once with ten times
+   the samples (480: a basin study's size, where the sweep's start-up is a few per cent).
 4. Memory: the peak RSS of the 5,000-agent, 10 s run recording every 100 steps, in a
    fresh process started for it, read as the process's own high-water mark
    (``VmHWM``), not ``ru_maxrss``: Linux carries a parent's peak into a child across
@@ -71,6 +72,8 @@ TARGET_PEAK_MB = 300.0
 TARGET_SWEEP_RUNS = 1000.0
 STRETCH_SWEEP_RUNS = 2000.0
 TARGET_SWEEP_CPU_RATIO = 0.25
+#: The larger sweep's runs, in units of the sweep above's (48, or 16 with --quick).
+LARGE_SWEEP = 10
 
 
 def _cpu(fn: Any, repeat: int) -> float:
@@ -457,6 +460,19 @@ def main() -> None:
         rows.append(("sweep CPU per run / one run alone", f"<= {TARGET_SWEEP_CPU_RATIO:g}",
                      f"{ratio:.2f} ({cpu_two / alone:.2f} each alone)",
                      _verdict(ratio <= TARGET_SWEEP_CPU_RATIO)))
+        # A basin study is hundreds of runs (issue 23: Case 1's 1,000): the sweep's own
+        # start-up (the rehearsal: numba's first compile-or-load in the process, ~0.8 s
+        # wall, docs/performance.md) is a quarter of the sweep above and a few per cent
+        # of this one; both are printed, each with its verdict.
+        large = LARGE_SWEEP * samples
+        big, cpu_big = bench_sweep(2, large, None)
+        print(f"sweep batched, {large} runs, 2 workers: {big:.0f} runs/min; CPU per run"
+              f" {cpu_big:.3f} s ({cpu_big / alone:.2f} of alone)")
+        rows.append((f"  the same, {large} runs", f">= {TARGET_SWEEP_RUNS:,.0f} runs/min",
+                     f"{big:.0f} runs/min", _verdict(big >= TARGET_SWEEP_RUNS)))
+        rows.append((f"  its CPU per run / one run alone, {large} runs",
+                     f"<= {TARGET_SWEEP_CPU_RATIO:g}", f"{cpu_big / alone:.2f}",
+                     _verdict(cpu_big / alone <= TARGET_SWEEP_CPU_RATIO)))
 
     if not args.no_memory:
         duration = 1.0 if q else 10.0
