@@ -773,6 +773,24 @@ MUTANTS: tuple[Mutant, ...] = (
            ("tests/sim/test_candidate_search.py",),
            "the squared-distance test lists a point up to 1e-9 beyond the reach that hypot"
            " rules out"),
+    # ---- branch h28d: sensor.delay_start (what the laws read before a delay has passed)
+    Mutant("delay_first_reading_not_clamped", "circnav_phys/sim/_kernels/delays.py",
+           "    slot = _newest(stamps, max(k - delay, 0) if first else k - delay)\n",
+           "    slot = _newest(stamps, k - delay)\n",
+           ("tests/sim/test_delay_start.py::"
+            "test_first_reading_reads_t_0s_inputs_until_one_is_a_delay_old",),
+           "with first_reading a follower has no reading for 0 < t < d (only step 0's)"),
+    Mutant("delay_first_reading_rate_a_step_late", "circnav_phys/sim/_kernels/delays.py",
+           "        return rate_from_body and sampled\n", "        return False\n",
+           ("tests/sim/test_delay_start.py::"
+            "test_on_case1_hold_flies_straight_and_first_reading_turns_from_step_0",),
+           "with first_reading the step-0 law reads its neighbour's rate as sensed (NaN),"
+           " not the rate of the step as the undelayed law does"),
+    Mutant("delay_first_reading_leader_holds", "circnav_phys/sim/_kernels/delays.py",
+           "    arrived = k >= delay or first\n", "    arrived = k >= delay\n",
+           ("tests/sim/test_delay_start.py::"
+            "test_first_reading_reads_t_0s_inputs_until_one_is_a_delay_old",),
+           "with first_reading a leader still has no target reading before t = d"),
 )
 
 

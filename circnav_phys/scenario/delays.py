@@ -1,4 +1,5 @@
-"""Delayed measurements: ``sensor.delay`` and ``sensor.communication_delay`` (issue 15).
+"""Delayed measurements: ``sensor.delay``, ``sensor.communication_delay`` (issue 15) and
+``sensor.delay_start``.
 
 With ``sensor.delay`` = d (s), every measurement a law uses is the one taken d ago: a
 follower's reading of its out-neighbour (which agent it is, range, bearing, subtended
@@ -10,10 +11,15 @@ it applies to ``neighbour_rate: body`` (an ``estimate`` is computed from the del
 headings, so it is as late as they are).
 
 Precisely, for a law's inputs X(t) as the undelayed simulator computes them
-(sample-and-hold included), the delayed inputs are X(t - d) for t >= d; before the first
-delayed reading arrives (t < d) the agent has none and holds its turn rate, as an agent
-that senses nothing does. Both delays must be whole numbers of steps, so t - d is a step
-and the identity is exact.
+(sample-and-hold included), the delayed inputs are X(t - d) for t >= d. Before the first
+delayed reading arrives (t < d) the paper says nothing; ``sensor.delay_start`` chooses:
+``hold`` (the default, the behaviour before the setting existed): the agent has none and
+holds its turn rate, as an agent that senses nothing does (0 at the start: it flies
+straight); ``first_reading``: the inputs are X(max(t - d, 0)), the readings taken at t = 0
+(the rate's, with a communication delay c, those of max(t - c, 0)), so the first command is
+the undelayed law's. An agent entering later has no reading from before it entered, so it
+holds until its first is d old in either mode. Both delays must be whole numbers of steps,
+so t - d is a step and the identity is exact.
 
 The world keeps each follower's readings in a ring buffer with one slot per sensing
 sample (:func:`ring_slots`), so memory is bounded by delay / period, not by the run's

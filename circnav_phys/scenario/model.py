@@ -129,6 +129,11 @@ class Sensor(_Model):
     #: the out-neighbour's turn rate's delay (s, whole steps; neighbour_rate body); null
     #: takes ``delay``.
     communication_delay: NonNegFloat | None = added(None)
+    #: what the laws read before any measurement is ``delay`` old (t < delay; the paper
+    #: is silent, circnav_phys.scenario.delays): ``hold``, nothing (every agent holds its
+    #: command, 0 at the start: it flies straight) or ``first_reading``, the readings
+    #: taken at t = 0 (the inputs are X(max(t - delay, 0))).
+    delay_start: Literal["hold", "first_reading"] = added("hold")
 
 
 class Recording(_Model):

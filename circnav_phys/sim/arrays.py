@@ -221,6 +221,7 @@ class WorldArrays:
         c = d if comm is None else delay_steps(comm, s.dt)
         self._flags[kstate.F_DELAY] = d
         self._flags[kstate.F_COMM] = c
+        self._flags[kstate.F_DELAY_FIRST] = s.sensor.delay_start == "first_reading"
         if d == 0:
             self._use_j, self._use_held, self._use_e2 = self._held_j, self._held, self._e2_bar
             self._lin = np.zeros((0, 4))

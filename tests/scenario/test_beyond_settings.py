@@ -91,9 +91,10 @@ def test_the_digest_is_the_plain_dump_when_no_new_setting_is_used():
     """The exclusion only removes the new keys: the rest is the same JSON as before."""
     s = scenario_from_mapping(_with())
     text = s.model_dump_json()
-    for key in ("obstacles", "actuation", "delay", "communication_delay", "turn_lag",
-                "speed_noise", "tail", "tail_every", "safety", "desired_radius"):
-        text = re.sub(rf',"{key}":(\[\]|null|0\.05|0\.0|5\.0|\{{[^}}]*\}})', "", text)
+    for key in ("obstacles", "actuation", "delay", "communication_delay", "delay_start",
+                "turn_lag", "speed_noise", "tail", "tail_every", "safety", "desired_radius"):
+        text = re.sub(rf',"{key}":(\[\]|null|0\.05|0\.0|5\.0|"hold"|\{{[^}}]*\}})', "",
+                      text)
     assert hashlib.sha256(text.encode()).hexdigest() == s.digest()
 
 

@@ -35,7 +35,10 @@ N_SCALARS = 13
 # its every and summary mode; whether the contact log has an episode open
 (F_K, F_SENSED_K, F_N_STEPS, F_REC_N, F_REC_LAST_K, F_REC_FILLED, F_REC_EVERY,
  F_SUMMARY, F_OPEN) = range(21, 30)
-N_FLAGS = 30
+# ... and sensor.delay_start: 1 for first_reading (the laws read t = 0's readings until
+# one is a delay old), 0 for hold
+F_DELAY_FIRST = 30
+N_FLAGS = 31
 
 #: The fields, in constructor order.
 FIELDS = (

@@ -27,6 +27,7 @@ from .state import (
     F_BRUTE_MAX,
     F_COMM,
     F_DELAY,
+    F_DELAY_FIRST,
     F_DENSE_MAX,
     F_DEPTH,
     F_DL_COUNT,
@@ -160,11 +161,12 @@ def pre_guide(st: Any) -> None:
     if delay == 0:
         return
     k = flags[F_STEP]
-    leader_inputs(k, delay, st.role, st.present, st.pos, st.scalars[S_TX], st.scalars[S_TY],
-                  st.lring, st.lin)
-    now = pull(k, delay, flags[F_COMM], flags[F_RATE_BODY] == 1, flags[F_SAMPLED] == 1,
-               st.dl_step, st.dl_j, st.dl_held, st.dl_e2, st.dl_u, st.use_j, st.use_held,
-               st.use_e2)
+    first = flags[F_DELAY_FIRST] == 1
+    leader_inputs(k, delay, first, st.role, st.present, st.pos, st.scalars[S_TX],
+                  st.scalars[S_TY], st.lring, st.lin)
+    now = pull(k, delay, flags[F_COMM], first, flags[F_RATE_BODY] == 1,
+               flags[F_SAMPLED] == 1, st.dl_step, st.dl_j, st.dl_held, st.dl_e2, st.dl_u,
+               st.held_j, st.held, st.e2_bar, st.use_j, st.use_held, st.use_e2)
     flags[F_RATE_NOW] = 1 if now else 0
 
 
