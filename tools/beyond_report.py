@@ -178,6 +178,108 @@ LAG_CONTROLS = (
 )
 
 
+#: The delay axis's control (branch h28d): the same samples with the laws reading t = 0's
+#: readings until one is a delay old (``sensor.delay_start: first_reading``; the axis's own
+#: sweep is ``hold``, the default).
+DELAY_CONTROLS = (("delay_first", "sensor.delay", "delay (ms), first_reading", 1000.0),)
+#: Each axis's control sweeps (``beyond_<key>.yaml``), run after the axis's own.
+CONTROLS = {"turn_lag": LAG_CONTROLS, "delay": DELAY_CONTROLS}
+
+
+def first_contacts(rows: Sequence[Mapping[str, Any]], param: str) -> dict[Any, float | None]:
+    """Per level of ``param``: the median first-contact time (s) of its runs that had a
+    contact (None: none had)."""
+    import statistics
+
+    column = f"param:{param}"
+    out: dict[Any, float | None] = {}
+    for level in sorted({r[column] for r in rows}, key=_level_key):
+        times = [r["first_contact_time"] for r in rows if r[column] == level
+                 and r["outcome"] == "contact" and r.get("first_contact_time") is not None]
+        out[level] = statistics.median(times) if times else None
+    return out
+
+
+def _seconds(v: float | None) -> str:
+    return "—" if v is None else f"{v:.2f}"
+
+
+def _delay_lines(res: Mapping[str, Any], feature: Feature) -> list[str]:
+    """The delay section's two starts side by side (``sensor.delay_start``) and what they
+    say, computed."""
+    control = (res.get("controls") or {}).get("delay_first")
+    if not control:
+        return []
+    hold = {row["level"]: row for row in res["table"]}
+    alt = {row["level"]: row for row in control["table"]}
+    t_hold, t_alt = res.get("first_contacts", {}), control.get("first_contacts", {})
+    start = res.get("start_up")
+    flight = ""
+    if start:
+        d, v, w = start["delay"], start["speed"], start["omega"]
+        flight = (f" (at {_level(d, feature.scale)} ms the fastest agent, at {v:g} m/s,"
+                  f" flies {v * d:.2g} m straight while the formation would turn"
+                  f" {w * d:.2g} rad at {w:g} rad/s)")
+    lines = ["### Before a delay has passed (`sensor.delay_start`)", "",
+             "For the first d of a run no measurement is d old, and the paper does not say"
+             " what the law does then. The table above is `hold` (the default): nothing is"
+             " read, so every agent holds its command, 0 at t = 0, and the formation flies"
+             f" straight for d{flight}; at t = d each agent's heading is still where its"
+             " t = 0 reading left it. The same samples with `sensor.delay_start:"
+             f" first_reading` (`{control['sweep']}`: the same design and seed, so sample i"
+             " starts identically in both"
+             + ("" if _runs(control["table"]) == _runs(res["table"]) else
+                "; it runs a balanced prefix of them")
+             + "): the laws read t = 0's readings until one is d old, so the first command"
+             " is the undelayed law's and the formation turns on. Neither is the"
+             " formation's own history (turning rigidly, its readings of d ago are its"
+             " present ones turned back by omega d: docs/convergence.md).", "",
+             "| delay (ms) | hold: rate | 95 % interval | contact | singular passage |"
+             " median first contact (s) | first_reading: rate | 95 % interval | contact |"
+             " singular passage | median first contact (s) |",
+             "| " + " | ".join(["---"] * 11) + " |"]
+    for level in sorted(set(hold) | set(alt), key=_level_key):
+        cells = []
+        for row, times in ((hold.get(level), t_hold), (alt.get(level), t_alt)):
+            cells += ([_pct(row["rate"]), _interval(row["ci95"]),
+                       str(row["counts"]["contact"]), str(row["counts"]["singular_passage"]),
+                       _seconds(times.get(level))] if row else ["—"] * 5)
+        lines.append(f"| {_level(level, feature.scale)} | " + " | ".join(cells) + " |")
+    delayed = [lv for lv in sorted(set(hold) & set(alt), key=_level_key) if lv]
+    if not delayed:
+        return [*lines, ""]
+    lo, hi = (_level(delayed[0], feature.scale), _level(delayed[-1], feature.scale))
+    apart = [lv for lv in delayed
+             if hold[lv]["ci95"][0] is not None and alt[lv]["ci95"][0] is not None
+             and (hold[lv]["ci95"][1] < alt[lv]["ci95"][0]
+                  or alt[lv]["ci95"][1] < hold[lv]["ci95"][0])]
+    if all(hold[lv]["converging"] == 0 == alt[lv]["converging"] for lv in delayed):
+        failed = all(t[lv]["counts"]["contact"] + t[lv]["counts"]["singular_passage"]
+                     == t[lv]["n"] for t in (hold, alt) for lv in delayed)
+        words = (f"At every delay from {lo} to {hi} ms neither start converges safely: the"
+                 " rows' 0 % does not rest on the start-up"
+                 + (", and every run ends in a contact or a singular passage, so it is not"
+                    " only the judgement's (from about 1 ms the delayed step has no stable"
+                    " collision-free formation: docs/convergence.md)." if failed else "."))
+    elif not apart:
+        words = ("The rates' intervals overlap at every delay: the samples do not resolve an"
+                 " effect of the start-up on the rate.")
+    else:
+        words = (f"At {', '.join(_level(lv, feature.scale) for lv in apart)} ms the"
+                 " intervals do not overlap: the start-up changes the rate there.")
+    if 0.0 in hold and 0.0 in alt and hold[0.0]["counts"] == alt[0.0]["counts"]:
+        words += " At delay 0 the two give the same outcomes (the setting has no effect there)."
+    changed = [lv for lv in delayed if any(
+        hold[lv]["counts"][o] != alt[lv]["counts"][o] for o in ("contact", "singular_passage"))]
+    if changed:
+        words += (" What the start changes is how the runs fail: " + "; ".join(
+            f"{_level(lv, feature.scale)} ms, {hold[lv]['counts']['contact']} contacts and"
+            f" {hold[lv]['counts']['singular_passage']} singular passages with hold,"
+            f" {alt[lv]['counts']['contact']} and {alt[lv]['counts']['singular_passage']}"
+            " with first_reading" for lv in changed) + ".")
+    return [*lines, "", words + " (The outcomes do not depend on the machine's load.)", ""]
+
+
 #: The lag's oscillation control (issue 21): single runs of Case 1's admissible start
 #: (unperturbed), the lag started at the first command: (tau s, dt s, leader law,
 #: duration s). The levels around the sweep's 30 ms at the sweeps' dt; the same 30 ms for
@@ -308,7 +410,7 @@ def _osc_lines(runs: Sequence[Mapping[str, Any]]) -> list[str]:
 def _lag_lines(res: Mapping[str, Any], feature: Feature) -> list[str]:
     """The lag section's two starts side by side and the heading-shift control."""
     controls = res.get("controls")
-    if not controls:
+    if not controls or "turn_lag_rest" not in controls:  # another axis's controls
         return []
     rest, shift = controls["turn_lag_rest"], controls["turn_lag_shift"]
     first = {row["level"]: row for row in res["table"]}
@@ -401,7 +503,8 @@ def _section(f: Feature, res: Mapping[str, Any]) -> list[str]:
     if res.get("load"):  # the outcomes are seeded runs: the load changes only their time
         note += [f"Measured on: {res['load']} (the outcomes do not depend on it).", ""]
     return [f"## {f.title}", "", *note, *table_lines(res["table"], f), "",
-            reading(res["table"], f), "", *_lag_lines(res, f), *_example_lines(f, res["example"])]
+            reading(res["table"], f), "", *_lag_lines(res, f), *_delay_lines(res, f),
+            *_example_lines(f, res["example"])]
 
 
 def _summary_row(f: Feature, res: Mapping[str, Any]) -> str:
@@ -413,8 +516,9 @@ def _summary_row(f: Feature, res: Mapping[str, Any]) -> str:
 
 def splice(text: str, f: Feature, res: Mapping[str, Any]) -> str:
     """``text`` (docs/beyond.md) with feature ``f``'s summary row and section replaced by
-    ``res`` (``--only``: the other axes keep what their last run measured)."""
-    lines = text.splitlines()
+    ``res`` (``--only``: the other axes keep what their last run measured); the text's
+    final newline is kept."""
+    lines = text.split("\n")
     head = f"| {f.title} | "
     lines = [_summary_row(f, res) if ln.startswith(head) else ln for ln in lines]
     start = lines.index(f"## {f.title}")
@@ -609,31 +713,41 @@ def run_feature(feature: Feature, out: Path, workers: int | None, figures: bool,
     ran = [r for r in run.rows if r["outcome"] in RUN_OUTCOMES]
     print(f"  {feature.key}: {len(run.rows)} samples, {len(ran)} runs", file=sys.stderr)
     controls: dict[str, Any] = {}
-    lag: dict[str, Any] = {}
+    extra: dict[str, Any] = {}  # the axis's own readings beside its table
     if feature.key == "turn_lag":
         from circnav_phys.scenario.model import scenario_from_mapping
         from circnav_phys.sim.world import simulate
 
-        lag["rate_errors"] = {
+        extra["rate_errors"] = {
             level: (sum("turn-rate error up to" in r["message"] for r in stuck), len(stuck))
             for level in sorted({r[f"param:{feature.param}"] for r in run.rows})
             if (stuck := [r for r in run.rows if r[f"param:{feature.param}"] == level
                           and r["outcome"] == "not_converged"])}
-        lag["behind"] = heading_behind(simulate, scenario_from_mapping)
-        lag["oscillation"] = lag_oscillation(simulate, scenario_from_mapping)
-        for key, param, _, _ in LAG_CONTROLS:
-            c_path = SWEEPS / f"beyond_{key}.yaml"
-            c_run = _swept(load_sweep(c_path), out / key, workers=workers, figures=False)
-            if not c_run.complete:
-                raise RuntimeError(f"{c_path.name}: {c_run.failure or 'interrupted'}")
-            controls[key] = {"table": axis_table(c_run.rows, param),
-                             "sweep": str(c_path.relative_to(ROOT))}
-            print(f"  {key}: {len(c_run.rows)} samples", file=sys.stderr)
-    swept = [feature.key, *(key for key, *_ in LAG_CONTROLS if key in controls)]
+        extra["behind"] = heading_behind(simulate, scenario_from_mapping)
+        extra["oscillation"] = lag_oscillation(simulate, scenario_from_mapping)
+    if feature.key == "delay":
+        extra["first_contacts"] = first_contacts(run.rows, feature.param)
+        base = _base()
+        (leader,) = [a for a in base["agents"] if a["role"] == "leader"]
+        extra["start_up"] = {"delay": max(r[f"param:{feature.param}"] for r in run.rows),
+                             "speed": max(a["speed"] for a in base["agents"]),
+                             "omega": leader["speed"] / leader["radius"]}
+    for key, param, _, _ in CONTROLS.get(feature.key, ()):
+        c_path = SWEEPS / f"beyond_{key}.yaml"
+        c_run = _swept(load_sweep(c_path), out / key, workers=workers, figures=False,
+                       samples=samples if feature.key == "delay" else None)
+        if not c_run.complete:
+            raise RuntimeError(f"{c_path.name}: {c_run.failure or 'interrupted'}")
+        controls[key] = {"table": axis_table(c_run.rows, param),
+                         "first_contacts": first_contacts(c_run.rows, param),
+                         "sweep": str(c_path.relative_to(ROOT))}
+        print(f"  {key}: {len(c_run.rows)} samples", file=sys.stderr)
+    swept = [feature.key, *(key for key, *_ in CONTROLS.get(feature.key, ())
+                            if key in controls)]
     return {"table": axis_table(run.rows, feature.param), "samples": len(run.rows),
             "load": loads(out, swept),
             "sweep": str(path.relative_to(ROOT)), "design": sweep_design(sweep),
-            "example": run_example(feature, figures), "controls": controls, **lag}
+            "example": run_example(feature, figures), "controls": controls, **extra}
 
 
 def run_all(workers: int | None, figures: bool, keep: Path | None,

@@ -154,6 +154,10 @@ def test_only_rewrites_one_axis_section_and_its_summary_row():
             section = old.split(f"## {f.title}")[1].split("\n## ")[0]
             assert section in text
     assert after.count("| 119 |") == len(br.FEATURES) - 1
+    # a section before the last one: the file still ends as a full build ends it
+    delay = br.splice(old, br.FEATURES[0], {**_results()["delay"], "samples": 7})
+    assert old.endswith(".\n") and delay.endswith(".\n")
+    assert delay.replace("| 7 |", "| 119 |") == old
 
 
 def test_check_passes_on_the_same_text_and_names_the_stale_lines(tmp_path):
@@ -294,3 +298,91 @@ def test_the_oscillation_control_measures_the_leaders_turn_rate():
     for shift, predicted in zip(behind["shift"][1:], behind["predicted"][1:], strict=True):
         assert shift == pytest.approx(-predicted, rel=0.15)
     assert abs(behind["shift"][0]) < 0.1 * behind["predicted"][0]
+
+
+# ------------------------------------------------------------------ the delay's start
+
+
+def _timed(counts: dict[float, dict[str, int]], t0: float = 1.0) -> list[dict]:
+    """Delay rows with first-contact times: the k-th contact of a level at t0 + k s."""
+    rows = _rows(counts)
+    seen: dict[float, int] = {}
+    for r in rows:
+        if r["outcome"] == "contact":
+            k = seen[r["param:sensor.delay"]] = seen.get(r["param:sensor.delay"], -1) + 1
+            r["first_contact_time"] = t0 + k
+        else:
+            r["first_contact_time"] = None
+    return rows
+
+
+def _delay_results(hold: dict, first: dict) -> dict[str, Any]:
+    results = _results()
+    h, f = _timed(hold), _timed(first, t0=2.0)
+    results["delay"].update(
+        table=br.axis_table(h, "sensor.delay"), first_contacts=br.first_contacts(h, "sensor.delay"),
+        start_up={"delay": 0.1, "speed": 40.0, "omega": 3.5},
+        controls={"delay_first": {"table": br.axis_table(f, "sensor.delay"),
+                                  "first_contacts": br.first_contacts(f, "sensor.delay"),
+                                  "sweep": "scenarios/sweeps/beyond_delay_first.yaml"}})
+    return results
+
+
+def test_the_delay_section_sets_hold_and_first_reading_side_by_side():
+    zero = {"converging": 17, "contact": 5, "slow_escape": 18}
+    text = br.build_report(_delay_results(
+        {0.0: zero, 0.05: {"contact": 33, "singular_passage": 7},
+         0.1: {"contact": 24, "singular_passage": 16}},
+        {0.0: zero, 0.05: {"contact": 33, "singular_passage": 7},
+         0.1: {"contact": 35, "singular_passage": 5}}))
+    assert text.count("### Before a delay has passed (`sensor.delay_start`)") == 1
+    assert "(at 100 ms the fastest agent, at 40 m/s, flies 4 m straight while the" \
+           " formation would turn 0.35 rad at 3.5 rad/s)" in text
+    assert "At delay 0 the two give the same outcomes" in text
+    # medians of the contacts' times: hold's k-th at 1 + k s, first_reading's at 2 + k s
+    assert "| 100 | 0 % | [0 %, 9 %] | 24 | 16 | 12.50 | 0 % | [0 %, 9 %] | 35 | 5 | 19.00 |" \
+        in text
+    assert "| 0 | 42 % | [29 %, 58 %] | 5 | 0 | 3.00 | 42 % |" in text
+    assert "At every delay from 50 to 100 ms neither start converges safely" in text
+    assert "so it is not only the judgement's" in text
+    # only the level whose failures differ is named
+    assert ("What the start changes is how the runs fail: 100 ms, 24 contacts and 16"
+            " singular passages with hold, 35 and 5 with first_reading.") in text
+    assert "50 ms, 33 contacts" not in text
+    assert "the start-up changes the rate there" not in text
+
+
+def test_the_delay_section_names_only_the_levels_whose_intervals_part():
+    text = br.build_report(_delay_results(
+        {0.0: {"converging": 20, "contact": 20}, 0.05: {"contact": 40},
+         0.1: {"converging": 10, "contact": 30}},
+        {0.0: {"converging": 20, "contact": 20}, 0.05: {"converging": 30, "contact": 10},
+         0.1: {"converging": 14, "contact": 26}}))
+    assert "At 50 ms the intervals do not overlap: the start-up changes the rate there." in text
+    assert "At delay 0 the two give the same outcomes" in text
+    assert "neither start converges safely" not in text
+    overlapping = br.build_report(_delay_results(
+        {0.0: {"converging": 20, "contact": 20}, 0.1: {"converging": 10, "contact": 30}},
+        {0.0: {"converging": 20, "contact": 20}, 0.1: {"converging": 14, "contact": 26}}))
+    assert "the samples do not resolve an effect of the start-up on the rate" in overlapping
+    # without the control the section has no such subsection
+    assert "### Before a delay has passed" not in br.build_report(_results())
+
+
+def test_first_contacts_are_the_medians_of_the_contact_runs_alone():
+    rows = _timed({0.0: {"contact": 3, "converging": 5}, 0.1: {"singular_passage": 2}})
+    rows[-1]["first_contact_time"] = 0.5  # a time on a run that is not a contact: ignored
+    assert br.first_contacts(rows, "sensor.delay") == {0.0: 2.0, 0.1: None}
+
+
+def test_the_delay_control_sweep_is_the_delay_sweep_with_first_reading():
+    """Sample for sample the same scenario but for sensor.delay_start."""
+    sweeps = ROOT / "scenarios" / "sweeps"
+    hold, first = load_sweep(sweeps / "beyond_delay.yaml"), load_sweep(
+        sweeps / "beyond_delay_first.yaml")
+    assert first.spec.samples == hold.spec.samples
+    for i in range(hold.spec.samples):
+        a, b = sample_job(hold, i)["scenario"], sample_job(first, i)["scenario"]
+        assert b["sensor"].pop("delay_start") == "first_reading"
+        assert "delay_start" not in a["sensor"]
+        assert a == b, i
