@@ -4,6 +4,7 @@ stepped whole*).
     python tools/batch_profile.py            # the kernels at a frozen state, and the batch
     python tools/batch_profile.py --lengths  # also 8 samples at 0.01, 1 and 10 s, batched and alone
     python tools/batch_profile.py --overhead # a sweep's CPU outside the step, per stage and process
+    python tools/batch_profile.py --scratch  # the phases with the world's scratch and without
 
 The bench sweep's samples (tools/bench.py: Case 1's admissible variant, ray-cast, 10 s,
 heading jitter sd 0.005 rad). Each kernel is called ``--calls`` times in a compiled loop
@@ -122,6 +123,40 @@ def profile(rounds: int, calls: int) -> dict[str, float]:
         keep("the whole step, 8 batched (run_batch, per-run costs included)",
              (time.process_time() - t0) / 8 / scenario.n_steps * 1e6)
     return best
+
+
+def scratch(rounds: int, calls: int) -> dict[str, tuple[float, float]]:
+    """us per call of the phases that take scratch (_kernels/work.py), at the frozen
+    state, in this process: (with the world's scratch, with none: every ``take`` a fresh
+    array, as each phase allocated before the scratch existed); the least of ``rounds``,
+    the two worlds interleaved."""
+    import numpy as np
+
+    scenario = scenario_from_mapping(_jobs(2)[1]["scenario"])
+    worlds = []
+    for empty in (False, True):
+        w = World(scenario)
+        w.start()
+        for _ in range(500):
+            w.step()
+        if empty:
+            none = (np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.bool_))
+            w._scratch = lambda none=none: none  # type: ignore[method-assign]
+            w._state()
+        worlds.append(w)
+    best: dict[tuple[str, int], float] = {}
+    for _ in range(rounds):
+        for k, w in enumerate(worlds):
+            st = w._st
+            n_s = kstep.sense_raycast_phase(st)
+            for name, fn, args in (("sensing", _sense, (st,)), ("commit", _commit, (st, n_s)),
+                                   ("guide", _guide, (st,))):
+                fn(*args, 10)
+                t0 = time.process_time()
+                fn(*args, calls)
+                us = (time.process_time() - t0) / calls * 1e6
+                best[name, k] = min(best.get((name, k), math.inf), us)
+    return {name: (best[name, 0], best[name, 1]) for name in ("sensing", "commit", "guide")}
 
 
 def lengths(rounds: int) -> dict[float, tuple[float, float]]:
@@ -275,9 +310,20 @@ def main() -> int:
     p.add_argument("--overhead", action="store_true",
                    help="only a sweep's CPU outside the step, per stage and per process")
     p.add_argument("--samples", type=int, default=48, help="the --overhead sweep's samples")
+    p.add_argument("--scratch", action="store_true",
+                   help="only the phases with the world's scratch and with none")
     args = p.parse_args()
     if args.overhead:
         overhead(args.rounds, args.samples)
+        return 0
+    if args.scratch:
+        got = scratch(args.rounds, args.calls)
+        for name, (kept, fresh) in got.items():
+            print(f"{name:8s} with scratch {kept:6.3f} us, fresh arrays {fresh:6.3f} us:"
+                  f" {fresh - kept:+.3f} us")
+        kept, fresh = (sum(v[i] for v in got.values()) for i in (0, 1))
+        print(f"{'together':8s} with scratch {kept:6.3f} us, fresh arrays {fresh:6.3f} us:"
+              f" {fresh - kept:+.3f} us a sample step")
         return 0
     for name, us in profile(args.rounds, args.calls).items():
         print(f"{name:64s} {us:7.2f} us")
