@@ -1,9 +1,9 @@
 """Scratch memory of the compiled step, taken from a world's own buffers.
 
 A phase's temporary arrays (a sensing call's per-candidate geometry, the graph's new
-edges, the safety filter's rows) were each a fresh ``np.empty``: ~30 ns to allocate and
-free, 32 of them per step of a four-agent world, an eighth of its batched step
-(docs/performance.md, *Scratch memory*). Instead each phase takes consecutive slices of
+edges, the safety filter's rows) were each a fresh ``np.empty``: 32 allocations per step
+of a four-agent world, 3-5 % of its batched step (docs/performance.md, *Scratch memory,
+and the sweep at a basin's size*). Instead each phase takes consecutive slices of
 the world's three scratch buffers (``wk_f``, ``wk_i``, ``wk_b`` of its StepState,
 sim/arrays.py sizes them for its agents, sensor and sightings): :func:`take` hands out
 ``buf[at:at + size]`` and the next free offset. A buffer that is too short (a sighting
