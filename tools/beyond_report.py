@@ -770,13 +770,34 @@ def run_all(workers: int | None, figures: bool, keep: Path | None,
     return results
 
 
+def _comparable(text: str) -> list[str]:
+    """``text``'s lines without those that say when and how a section was measured
+    (the machine's load, and an ``--only`` run's note without ``--samples``) and the
+    blank line after each: a seeded axis rerun alone, or on another day, gives the same
+    rows, so only these lines may differ from a full run's."""
+    lines = text.splitlines()
+    kept: list[str] = []
+    skip = False
+    for line in lines:
+        if skip and line == "":
+            skip = False
+            continue
+        skip = line.startswith("Measured on: ") or (
+            line.startswith("This section alone was measured by `python tools/beyond_report.py"
+                            " --only") and "--samples" not in line)
+        if not skip:
+            kept.append(line)
+    return kept
+
+
 def check(text: str, committed: Path = REPORT) -> list[str]:
-    """The lines where ``committed`` differs from ``text`` (empty: up to date)."""
-    old = committed.read_text() if committed.exists() else ""
-    if old == text:
+    """The lines where ``committed`` differs from ``text`` (empty: up to date), leaving
+    aside the lines that say when and how a section was measured (:func:`_comparable`)."""
+    old = committed.read_text() if committed.exists() else None
+    if old is not None and _comparable(old) == _comparable(text):
         return []
-    return list(difflib.unified_diff(old.splitlines(), text.splitlines(), "committed",
-                                     "fresh", lineterm="", n=0))
+    return list(difflib.unified_diff(_comparable(old or ""), _comparable(text), "committed",
+                                     "fresh", lineterm="", n=0)) or ["(no report yet)"]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -171,6 +171,27 @@ def test_check_passes_on_the_same_text_and_names_the_stale_lines(tmp_path):
     assert br.check(text, tmp_path / "missing.md")  # no report yet: stale
 
 
+def test_check_leaves_aside_when_and_how_a_section_was_measured(tmp_path):
+    """A section rerun alone (--only) says so and carries its own load: the same rows,
+    so --check passes; a --samples prefix or a changed row does not."""
+    results = _results()
+    text = br.build_report(results)
+    committed = tmp_path / "beyond.md"
+    alone = {**results["delay"], "load": "7.5 at its start",
+             "note": "This section alone was measured by `python tools/beyond_report.py"
+                     " --only delay`; the other sections are from the last full run."}
+    committed.write_text(br.splice(text, br.FEATURES[0], alone))
+    assert "Measured on: 7.5" in committed.read_text()
+    assert br.check(text, committed) == []
+    prefix = {**alone, "note": alone["note"].replace("--only delay`", "--only delay"
+                                                     " --samples 7`")}
+    committed.write_text(br.splice(text, br.FEATURES[0], prefix))
+    assert any("--samples 7" in line for line in br.check(text, committed))
+    committed.write_text(br.splice(text, br.FEATURES[0], alone).replace("| 95 % |",
+                                                                        "| 96 % |", 1))
+    assert any("96 %" in line for line in br.check(text, committed))
+
+
 def _fake_world(changes: bool, obstacle_contact: bool) -> tuple[Any, Any]:
     """simulate / scenario_from_mapping stand-ins: a world that does or does not react."""
     def parse(data: dict) -> dict:
