@@ -148,23 +148,35 @@ def test_the_ray_cast_kernel_sees_what_raycast_py_sees():
     assert counts["four_rays"] > 0.3 * counts["seen"]  # the certified path is the common one
 
 
+def _lazy_scenes(count, radius):
+    """The scenes of the lazy-sensing tests, with a wanted (fixed) neighbour in every
+    fourth: (origin, centres, range, wanted index or -1)."""
+    rng = np.random.default_rng(6)
+    for k in range(count):
+        origin, centres, max_range = _scene(rng, k, radius)
+        wanted = int(rng.integers(1, len(centres) + 1)) if k % 4 == 0 else -1
+        yield origin, centres, max_range, wanted
+
+
+def _assert_same_readings(got, want):
+    """Every sighting of ``got`` has ``want``'s readings and flags, bit for bit."""
+    for d in got:
+        np.testing.assert_array_equal(got[d][0], want[d][0])
+        np.testing.assert_array_equal(got[d][1], want[d][1])
+
+
 def test_lazy_sensing_chooses_the_out_neighbour_full_sensing_chooses():
     """The world senses only the disks that can be its out-neighbour (the largest visible
     angles, and a static graph's fixed neighbour): those it lists are sightings of the
     full list with the same readings, the chosen one (largest angle, ties to the lowest
     index) is among them, and so is the fixed neighbour when the full list has it."""
-    rng = np.random.default_rng(6)
     radius = 0.5
     left_out = 0
-    for k in range(1500):
-        origin, centres, max_range = _scene(rng, k, radius)
-        wanted = int(rng.integers(1, len(centres) + 1)) if k % 4 == 0 else -1
+    for origin, centres, max_range, wanted in _lazy_scenes(1500, radius):
         full = _kernel_sense(origin, centres, radius, max_range)
         lazy = _kernel_sense(origin, centres, radius, max_range, lazy=True, wanted=wanted)
         assert lazy.keys() <= full.keys()
-        for d in lazy:
-            np.testing.assert_array_equal(lazy[d][0], full[d][0])
-            np.testing.assert_array_equal(lazy[d][1], full[d][1])
+        _assert_same_readings(lazy, full)
         if not full:
             assert not lazy
             continue
@@ -179,12 +191,9 @@ def test_lazy_sensing_reads_nothing_from_its_scratch_it_did_not_write():
     """The world's scratch (work.py) holds whatever the last phase left there: the lazy
     sensor given scratch full of garbage (NaN, huge integers, True), from an offset, gives
     exactly what fresh arrays give, on the scenes above."""
-    rng = np.random.default_rng(6)
     radius = 0.5
     taken = 0
-    for k in range(600):
-        origin, centres, max_range = _scene(rng, k, radius)
-        wanted = int(rng.integers(1, len(centres) + 1)) if k % 4 == 0 else -1
+    for origin, centres, max_range, wanted in _lazy_scenes(600, radius):
         n = len(centres) + 1
         dirty = (np.full(kwork.float_words(n, 7, 24, n) + 3, np.nan),
                  np.full(kwork.int_words(n, 0) + 2, 2**40, np.int64),
@@ -193,9 +202,7 @@ def test_lazy_sensing_reads_nothing_from_its_scratch_it_did_not_write():
         got = _kernel_sense(origin, centres, radius, max_range, lazy=True, wanted=wanted,
                             work=dirty)
         assert got.keys() == fresh.keys()
-        for d in got:
-            np.testing.assert_array_equal(got[d][0], fresh[d][0])
-            np.testing.assert_array_equal(got[d][1], fresh[d][1])
+        _assert_same_readings(got, fresh)
         taken += np.isfinite(dirty[0]).sum() > 0
     assert taken == 600  # the scratch was used (written) every time
 

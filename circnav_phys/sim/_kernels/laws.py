@@ -18,8 +18,7 @@ import numpy as np
 
 from . import jit
 from .events import event
-from .safety import filter_command
-from .work import take
+from .safety import filter_command, filter_rows
 
 PI = math.pi
 TWO_PI = 2.0 * math.pi
@@ -262,10 +261,7 @@ def guide(order: np.ndarray, law: np.ndarray, role: np.ndarray, pos: np.ndarray,
         if saf_cfg[c, 0] > 0.0:
             filtering = True
     n_sc = max(s_col.shape[0], pos.shape[0]) if filtering else 0
-    sc_a, at = take(work, at, n_sc)  # the filter's rows: float scratch (work.py)
-    sc_b, at = take(work, at, n_sc)
-    flat_nb, at = take(work, at, 2 * n_sc)
-    sc_nb = flat_nb.reshape((n_sc, 2))
+    sc_a, sc_b, sc_nb = filter_rows(work, at, n_sc)
     for c in order:
         if role[c] == ROLE_FOLLOWER and sampled and rate_from_body:
             if held_j[c] >= 0:

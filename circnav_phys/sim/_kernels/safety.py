@@ -16,6 +16,7 @@ import numpy as np
 
 from . import jit
 from .events import event
+from .work import take
 
 BOUND = -1
 NONE = -2
@@ -167,6 +168,17 @@ def solve_turn_rate(u: float, a: np.ndarray, b: np.ndarray, m_count: int,
     if not finite:
         return w, False, math.nan, undefined, NONE, False
     return w, False, violation, c0, c1, True
+
+
+@jit
+def filter_rows(work: np.ndarray, at: int, n: int) -> tuple[np.ndarray, np.ndarray,
+                                                               np.ndarray]:
+    """:func:`filter_command`'s scratch rows for ``n`` constraints (``a``, ``b``, ``nb``)
+    taken from the float scratch ``work`` from offset ``at`` (work.py)."""
+    a, at = take(work, at, n)
+    b, at = take(work, at, n)
+    nb, _ = take(work, at, 2 * n)
+    return a, b, nb.reshape((n, 2))
 
 
 @jit

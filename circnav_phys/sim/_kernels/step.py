@@ -21,7 +21,7 @@ from .graph import commit_sample
 from .laws import guide
 from .motion import accumulate_effort, actuate, read_positions, record
 from .obstacles import swept_all
-from .safety import N_HEADING, N_RATE, N_SPEED, filter_command
+from .safety import N_HEADING, N_RATE, N_SPEED, filter_command, filter_rows
 from .sensing import sense_ideal, sense_raycast
 from .state import (
     F_BRUTE_MAX,
@@ -198,13 +198,11 @@ def filter_phase(st: Any, c: int, value: float) -> tuple[float, int]:
     """One agent's (limited) command through the safety filter: a law evaluated in
     Python goes through the same filter as a compiled one. Returns (command, events)."""
     n_sc = max(st.s_col.shape[0], st.pos.shape[0])
-    sc_a, at = take(st.wk_f, 0, n_sc)  # the filter's rows (work.py), as laws.guide's
-    sc_b, at = take(st.wk_f, at, n_sc)
-    flat_nb, at = take(st.wk_f, at, 2 * n_sc)
+    sc_a, sc_b, sc_nb = filter_rows(st.wk_f, 0, n_sc)  # as laws.guide's
     return filter_command(c, value, st.limit[c], st.scalars[S_T], st.pos, st.present,
                           st.gamma, st.speed, st.scalars[S_RADIUS], st.saf_cfg, st.obs_at,
                           st.s_start, st.s_col, st.s_vals, st.s_nbr, st.saf_acc, st.on,
-                          st.events, 0, sc_a, sc_b, flat_nb.reshape((n_sc, 2)))
+                          st.events, 0, sc_a, sc_b, sc_nb)
 
 
 @jit
